@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.22)
+project(stylecast VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(STYLECAST_BUILD_TESTS "Build the unit and integration tests" ON)
+option(STYLECAST_BUILD_BENCH "Build the benchmarks (never run by the tests)" ON)
+option(STYLECAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Every binary lands in build/bin so the README, launch files and tests name one place.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+add_compile_options(-Wall -Wextra)
+if(STYLECAST_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+# Where the tests and benchmarks look for ../shared/data (overridable, e.g. for a fetched copy).
+set(STYLECAST_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Motion data root (bandai2/, h36m/)")
+
+add_subdirectory(lib)
+add_subdirectory(tools)
+
+if(STYLECAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(STYLECAST_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

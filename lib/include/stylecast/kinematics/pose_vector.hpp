@@ -1,0 +1,64 @@
+#pragma once
+// THE canonical pose layout of stylecast. Every dataset, model, message and tool converts
+// to and from this one layout.
+//
+//   pose = [ t_x t_y t_z | r_0 | r_1 | ... | r_{J-1} ]        size 3 + 3 J
+//
+//   t    local position of Skeleton::translation_joint (in its parent's frame, skeleton units)
+//   r_j  local rotation of joint j in its parent's frame, as an exponential map (radians)
+//
+// This is exactly the layout of the Human3.6M exponential-map files (J = 32: 99 values,
+// r_0 being the global root rotation). Bandai-Namco BVH takes give J = 22: 69 values.
+#include <Eigen/Core>
+#include <vector>
+
+#include "stylecast/kinematics/skeleton.hpp"
+
+namespace stylecast::kinematics {
+
+/// One pose per row: frames x (3 + 3 J).
+using PoseSequence = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+/// World positions of the joints of one frame: J x 3 (skeleton units).
+using JointPositions = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+constexpr int pose_dim(int joint_count) { return 3 + 3 * joint_count; }
+constexpr int translation_index() { return 0; }
+constexpr int rotation_index(int joint) { return 3 + 3 * joint; }
+
+/// A motion in the canonical layout with its skeleton and frame rate.
+struct PoseClip {
+  Skeleton skeleton;
+  double frame_time_s = 1.0 / 30.0;
+  PoseSequence poses;
+
+  int frame_count() const { return static_cast<int>(poses.rows()); }
+};
+
+/// World positions of every joint for one pose (row vector or column vector of 3 + 3 J).
+/// @pre pose.size() == pose_dim(skeleton.joint_count())
+JointPositions forward_kinematics(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& pose);
+
+/// General FK on local transforms: translations_local[j] is the local position of joint j
+/// (the offset, or a channel value that replaces it), rotations_local[j] its local rotation.
+JointPositions forward_kinematics(const Skeleton& skeleton, const std::vector<Eigen::Vector3d>& translations_local,
+                                  const std::vector<Eigen::Matrix3d>& rotations_local);
+
+/// Heading (rotation about skeleton.up_axis, radians) of the translation joint's world
+/// orientation for one pose: the yaw of its forward direction.
+double heading_rad(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& pose);
+
+/// Canonicalisation (PROTOCOLS.md §2): expresses every pose of `poses` in the frame of
+/// poses.row(reference): translation relative to the reference frame's horizontal position
+/// (vertical kept) and heading relative to the reference's heading. Inverse: decanonicalise.
+/// Both act on the translation joint's local position and rotation.
+/// @pre the ancestors of translation_joint are static with identity rotation (true for
+///      H3.6M, where it is the root, and for Bandai-Namco, whose joint_Root is all zeros).
+struct CanonicalFrame {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // reference translation, vertical component zero
+  double heading_rad = 0.0;                          // reference heading
+};
+CanonicalFrame canonical_frame(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& reference_pose);
+PoseSequence canonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame);
+PoseSequence decanonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame);
+
+}  // namespace stylecast::kinematics

@@ -1,0 +1,40 @@
+#pragma once
+// A kinematic tree, independent of any file format.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "stylecast/kinematics/rotation.hpp"
+
+namespace stylecast::kinematics {
+
+/// Joints in topological order (parents[j] < j, the root is joint 0 with parent -1).
+/// offsets[j] is the rest position of joint j in its parent's frame, in `length_unit`.
+struct Skeleton {
+  std::vector<std::string> joint_names;
+  std::vector<int> parents;
+  std::vector<Eigen::Vector3d> offsets;
+  /// End Site offsets (BVH leaves), in the joint's own frame; kept so files round-trip.
+  std::vector<std::optional<Eigen::Vector3d>> end_sites;
+  /// Euler order each joint's rotation is written in when exported to BVH.
+  std::vector<EulerOrder> rotation_orders;
+  /// The joint whose local position carries the subject's translation (PoseVector t).
+  /// Usually the root; for Bandai-Namco files it is Hips (joint_Root is a fixed origin).
+  int translation_joint = 0;
+  /// Vertical axis of the world frame: 1 = Y-up (BVH, Bandai-Namco), 2 = Z-up.
+  int up_axis = 1;
+  std::string length_unit = "cm";
+
+  int joint_count() const { return static_cast<int>(joint_names.size()); }
+  /// Index of a joint by name, or -1.
+  int find(const std::string& name) const;
+  /// Throws std::invalid_argument when the arrays disagree in size or the order is not
+  /// topological: a broken skeleton is a bug in whoever built it.
+  void validate() const;
+  /// A stable 64-bit hash of names, parents and offsets (rounded to 1e-4), used as the
+  /// skeleton id that pose messages refer to.
+  std::uint64_t stable_id() const;
+};
+
+}  // namespace stylecast::kinematics

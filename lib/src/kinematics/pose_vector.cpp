@@ -1,0 +1,104 @@
+#include "stylecast/kinematics/pose_vector.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace stylecast::kinematics {
+namespace {
+
+void check_pose_size(const Skeleton& skeleton, Eigen::Index size) {
+  if (size != pose_dim(skeleton.joint_count()))
+    throw std::invalid_argument("pose has " + std::to_string(size) + " values, skeleton needs " +
+                                std::to_string(pose_dim(skeleton.joint_count())));
+}
+
+Eigen::Matrix3d rotation_about_up(const Skeleton& skeleton, double angle_rad) {
+  return Eigen::AngleAxisd(angle_rad, Eigen::Vector3d::Unit(skeleton.up_axis)).toRotationMatrix();
+}
+
+}  // namespace
+
+JointPositions forward_kinematics(const Skeleton& skeleton, const std::vector<Eigen::Vector3d>& translations_local,
+                                  const std::vector<Eigen::Matrix3d>& rotations_local) {
+  const int n = skeleton.joint_count();
+  if (static_cast<int>(translations_local.size()) != n || static_cast<int>(rotations_local.size()) != n)
+    throw std::invalid_argument("forward_kinematics: expected one translation and rotation per joint");
+  JointPositions p_W(n, 3);
+  std::vector<Eigen::Matrix3d> R_W(n);
+  for (int j = 0; j < n; ++j) {
+    const int parent = skeleton.parents[j];
+    if (parent < 0) {
+      R_W[j] = rotations_local[j];
+      p_W.row(j) = translations_local[j].transpose();
+    } else {
+      R_W[j] = R_W[parent] * rotations_local[j];
+      p_W.row(j) = p_W.row(parent) + (R_W[parent] * translations_local[j]).transpose();
+    }
+  }
+  return p_W;
+}
+
+JointPositions forward_kinematics(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& pose) {
+  check_pose_size(skeleton, pose.size());
+  const int n = skeleton.joint_count();
+  std::vector<Eigen::Vector3d> translations(skeleton.offsets.begin(), skeleton.offsets.end());
+  translations[skeleton.translation_joint] = pose.segment<3>(translation_index());
+  std::vector<Eigen::Matrix3d> rotations(n);
+  for (int j = 0; j < n; ++j) rotations[j] = expmap_to_matrix(pose.segment<3>(rotation_index(j)));
+  return forward_kinematics(skeleton, translations, rotations);
+}
+
+double heading_rad(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& pose) {
+  check_pose_size(skeleton, pose.size());
+  // World orientation of the translation joint (its ancestors are static, see header).
+  Eigen::Matrix3d R_W = Eigen::Matrix3d::Identity();
+  for (int j = skeleton.translation_joint; j >= 0; j = skeleton.parents[j])
+    R_W = expmap_to_matrix(pose.segment<3>(rotation_index(j))) * R_W;
+  // A rotation about `up` by theta maps `forward` to cos(theta) forward + sin(theta) side.
+  const int up = skeleton.up_axis, forward = (up + 1) % 3, side = (up + 2) % 3;
+  Eigen::Vector3d v = R_W.col(forward);
+  if (std::hypot(v[forward], v[side]) < 1e-6) {
+    // The forward axis points straight up or down (lying body): use the side axis instead.
+    v = R_W.col(side);
+    return std::atan2(v[side], v[forward]) - M_PI / 2.0;
+  }
+  return std::atan2(v[side], v[forward]);
+}
+
+CanonicalFrame canonical_frame(const Skeleton& skeleton, const Eigen::Ref<const Eigen::VectorXd>& reference_pose) {
+  CanonicalFrame frame;
+  frame.origin = reference_pose.segment<3>(translation_index());
+  frame.origin[skeleton.up_axis] = 0.0;
+  frame.heading_rad = heading_rad(skeleton, reference_pose);
+  return frame;
+}
+
+namespace {
+PoseSequence apply_frame(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame,
+                         bool inverse) {
+  if (poses.cols() != pose_dim(skeleton.joint_count()))
+    throw std::invalid_argument("canonicalise: pose width does not match the skeleton");
+  const Eigen::Matrix3d R = rotation_about_up(skeleton, inverse ? frame.heading_rad : -frame.heading_rad);
+  const int r = rotation_index(skeleton.translation_joint);
+  PoseSequence out = poses;
+  for (Eigen::Index f = 0; f < poses.rows(); ++f) {
+    const Eigen::Vector3d t = poses.row(f).segment<3>(translation_index()).transpose();
+    const Eigen::Vector3d t_out = inverse ? Eigen::Vector3d(R * t + frame.origin) : Eigen::Vector3d(R * (t - frame.origin));
+    out.row(f).segment<3>(translation_index()) = t_out.transpose();
+    const Eigen::Matrix3d rot = R * expmap_to_matrix(poses.row(f).segment<3>(r).transpose());
+    out.row(f).segment<3>(r) = matrix_to_expmap(rot).transpose();
+  }
+  return out;
+}
+}  // namespace
+
+PoseSequence canonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame) {
+  return apply_frame(skeleton, poses, frame, false);
+}
+
+PoseSequence decanonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame) {
+  return apply_frame(skeleton, poses, frame, true);
+}
+
+}  // namespace stylecast::kinematics
