@@ -7,8 +7,11 @@
 //   t    local position of Skeleton::translation_joint (in its parent's frame, skeleton units)
 //   r_j  local rotation of joint j in its parent's frame, as an exponential map (radians)
 //
-// This is exactly the layout of the Human3.6M exponential-map files (J = 32: 99 values,
-// r_0 being the global root rotation). Bandai-Namco BVH takes give J = 22: 69 values.
+// The Human3.6M exponential-map files have this memory layout (J = 32: 99 values, r_0 the
+// global root rotation) but the transposed rotation convention (Martinez's code multiplies
+// row vectors): a stored r is our -r. data::h36m_to_canonical / h36m_from_canonical convert;
+// the Euler benchmark alone works on the raw file values. Everything else (FK, messages,
+// models, BVH export) uses this header's convention. Bandai-Namco takes give J = 22: 69 values.
 #include <Eigen/Core>
 #include <vector>
 
