@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <limits>
@@ -70,6 +71,41 @@ NumberStatus parse_number(const char* first, const char* last, double& value) {
   return NumberStatus::ok;
 }
 
+/// The common case of motion data, "[-]digits[.digits]" with at most 19 digits whose value
+/// as an integer m is below 2^53: then m and 10^k are exact doubles and one IEEE division
+/// gives the correctly rounded result (Clinger's fast path), the same double from_chars
+/// returns. Anything else returns nullptr for from_chars to handle.
+inline const char* parse_plain_decimal(const char* p, const char* end, double& value) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,
+                                      1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19};
+  const bool negative = p != end && *p == '-';
+  if (negative) ++p;
+  std::uint64_t mantissa = 0;
+  int digits = 0;
+  int fraction_digits = 0;
+  const char* const start = p;
+  while (p != end && static_cast<unsigned char>(*p - '0') < 10) {
+    mantissa = mantissa * 10 + static_cast<unsigned>(*p - '0');
+    ++p;
+  }
+  digits = static_cast<int>(p - start);
+  if (p != end && *p == '.') {
+    ++p;
+    const char* const fraction_start = p;
+    while (p != end && static_cast<unsigned char>(*p - '0') < 10) {
+      mantissa = mantissa * 10 + static_cast<unsigned>(*p - '0');
+      ++p;
+    }
+    fraction_digits = static_cast<int>(p - fraction_start);
+    digits += fraction_digits;
+  }
+  if (digits == 0 || digits > 19 || mantissa > (std::uint64_t{1} << 53)) return nullptr;
+  if (p != end && (*p == 'e' || *p == 'E')) return nullptr;
+  const double magnitude = static_cast<double>(mantissa) / kPow10[fraction_digits];
+  value = negative ? -magnitude : magnitude;
+  return p;
+}
+
 class Parser {
  public:
   Parser(std::string_view text, const std::string& source)
@@ -116,32 +152,40 @@ class Parser {
 
   std::string joint_label(int joint) const { return "joint " + shown(motion_.skeleton.joint_names[joint]); }
 
-  void expect(std::string_view keyword, const std::string& context) {
+  // Messages are built only on failure: `context` and `what` are callables returning them.
+  template <typename Context>
+  void expect(std::string_view keyword, const Context& context) {
     const Token t = next();
-    if (t.text.empty()) fail(t.line, "unexpected end of file: expected '" + std::string(keyword) + "' " + context);
+    if (t.text.empty()) fail(t.line, "unexpected end of file: expected '" + std::string(keyword) + "' " + context());
     if (!iequals(t.text, keyword))
-      fail(t.line, "expected '" + std::string(keyword) + "' " + context + ", got " + shown(t.text));
+      fail(t.line, "expected '" + std::string(keyword) + "' " + context() + ", got " + shown(t.text));
   }
 
-  double number_token(const std::string& what) {
+  template <typename What>
+  double number_token(const What& what) {
     const Token t = next();
-    if (t.text.empty()) fail(t.line, "unexpected end of file: expected " + what);
+    if (t.text.empty()) fail(t.line, "unexpected end of file: expected " + what());
     double value = 0.0;
     switch (parse_number(t.text.data(), t.text.data() + t.text.size(), value)) {
       case NumberStatus::ok:
         return value;
       case NumberStatus::out_of_range:
-        fail(t.line, "number " + shown(t.text) + " out of range (|x| > 1e9) in " + what);
+        fail(t.line, "number " + shown(t.text) + " out of range (|x| > 1e9) in " + what());
       case NumberStatus::bad:
         break;
     }
-    fail(t.line, "bad number " + shown(t.text) + ", expected " + what);
+    fail(t.line, "bad number " + shown(t.text) + ", expected " + what());
   }
 
-  Eigen::Vector3d offset_values(const std::string& owner) {
+  Eigen::Vector3d offset_values(int joint, bool end_site) {
     Eigen::Vector3d v;
-    for (int i = 0; i < 3; ++i) v[i] = number_token("3 OFFSET values of " + owner);
+    for (int i = 0; i < 3; ++i)
+      v[i] = number_token([&] { return "3 OFFSET values of " + owner_label(joint, end_site); });
     return v;
+  }
+
+  std::string owner_label(int joint, bool end_site) const {
+    return end_site ? "the End Site of " + joint_label(joint) : joint_label(joint);
   }
 
   int add_joint(int parent) {
@@ -159,7 +203,7 @@ class Parser {
     has_offset_.push_back(false);
     has_channels_.push_back(false);
     const int joint = sk.joint_count() - 1;
-    expect("{", "after the name of " + joint_label(joint));
+    expect("{", [&] { return "after the name of " + joint_label(joint); });
     return joint;
   }
 
@@ -174,8 +218,8 @@ class Parser {
     if (ec != std::errc() || ptr != count_token.text.data() + count_token.text.size() || count < 0)
       fail(count_token.line, "bad CHANNELS count " + shown(count_token.text) + " for " + joint_label(joint));
     if (count > 6)
-      fail(count_token.line, "CHANNELS " + std::to_string(count) + " for " + joint_label(joint) +
-                                 ": a joint has at most 6 channels");
+      fail(count_token.line,
+           "CHANNELS " + std::to_string(count) + " for " + joint_label(joint) + ": a joint has at most 6 channels");
     ChannelList& list = motion_.joint_channels[joint];
     list.reserve(static_cast<std::size_t>(count));
     bool seen[6] = {};
@@ -183,10 +227,9 @@ class Parser {
       const Token t = next();
       const auto channel = channel_from_name(t.text);
       if (!channel) {
-        fail(t.text.empty() ? count_token.line : t.line,
-             "CHANNELS " + std::to_string(count) + " for " + joint_label(joint) + " lists " + std::to_string(i) +
-                 " channel name" + (i == 1 ? "" : "s") + (t.text.empty() ? " before the end of the file" : "") +
-                 (t.text.empty() ? "" : " (then " + shown(t.text) + ")"));
+        fail(line, "CHANNELS " + std::to_string(count) + " for " + joint_label(joint) + " lists " + std::to_string(i) +
+                       " channel name" + (i == 1 ? "" : "s") + (t.text.empty() ? " before the end of the file" : "") +
+                       (t.text.empty() ? "" : " (then " + shown(t.text) + ")"));
       }
       const int c = static_cast<int>(*channel);
       if (seen[c]) fail(t.line, "channel " + shown(t.text) + " listed twice for " + joint_label(joint));
@@ -202,13 +245,14 @@ class Parser {
       fail(site.text.empty() ? line : site.line, "expected 'End Site' in " + joint_label(joint));
     auto& end_site = motion_.skeleton.end_sites[joint];
     if (end_site) fail(line, "second End Site for " + joint_label(joint));
-    const std::string owner = "the End Site of " + joint_label(joint);
-    expect("{", "after End Site of " + joint_label(joint));
-    expect("OFFSET", "in " + owner);
-    end_site = offset_values(owner);
+    expect("{", [&] { return "after End Site of " + joint_label(joint); });
+    expect("OFFSET", [&] { return "in " + owner_label(joint, true); });
+    end_site = offset_values(joint, true);
     const Token close = next();
-    if (close.text.empty()) fail(close.line, "unexpected end of file inside " + owner + " (missing '}')");
-    if (close.text != "}") fail(close.line, "expected '}' to close " + owner + ", got " + shown(close.text));
+    if (close.text.empty())
+      fail(close.line, "unexpected end of file inside " + owner_label(joint, true) + " (missing '}')");
+    if (close.text != "}")
+      fail(close.line, "expected '}' to close " + owner_label(joint, true) + ", got " + shown(close.text));
   }
 
   void parse_hierarchy() {
@@ -216,7 +260,7 @@ class Parser {
     if (first.text.empty()) fail(0, "empty file: expected HIERARCHY");
     if (!iequals(first.text, "HIERARCHY"))
       fail(first.line, "expected HIERARCHY at the start of the file, got " + shown(first.text));
-    expect("ROOT", "after HIERARCHY");
+    expect("ROOT", [] { return std::string("after HIERARCHY"); });
 
     // An explicit stack instead of recursion: a hostile file may nest joints arbitrarily deep.
     std::vector<int> open{add_joint(-1)};
@@ -228,7 +272,7 @@ class Parser {
       if (iequals(t.text, "OFFSET")) {
         if (has_offset_[joint]) fail(t.line, "second OFFSET for " + joint_label(joint));
         has_offset_[joint] = true;
-        motion_.skeleton.offsets[joint] = offset_values(joint_label(joint));
+        motion_.skeleton.offsets[joint] = offset_values(joint, false);
       } else if (iequals(t.text, "CHANNELS")) {
         parse_channels(joint, t.line);
       } else if (iequals(t.text, "JOINT")) {
@@ -261,22 +305,22 @@ class Parser {
 
     const Token frames = next();
     if (frames.text.empty()) fail(frames.line, "unexpected end of file: expected 'Frames:' after MOTION");
-    if (!iequals(frames.text, "Frames:")) fail(frames.line, "expected 'Frames:' after MOTION, got " + shown(frames.text));
+    if (!iequals(frames.text, "Frames:"))
+      fail(frames.line, "expected 'Frames:' after MOTION, got " + shown(frames.text));
     const Token count = next();
     if (count.text.empty()) fail(frames.line, "unexpected end of file: expected the frame count after 'Frames:'");
     long long declared = -1;
     const auto [ptr, ec] = std::from_chars(count.text.data(), count.text.data() + count.text.size(), declared);
-    if (ec == std::errc::result_out_of_range ||
-        (ec == std::errc() && declared > std::numeric_limits<int>::max()))
+    if (ec == std::errc::result_out_of_range || (ec == std::errc() && declared > std::numeric_limits<int>::max()))
       fail(count.line, "frame count " + shown(count.text) + " is too large");
     if (ec != std::errc() || ptr != count.text.data() + count.text.size() || declared < 0)
       fail(count.line, "bad frame count " + shown(count.text) + " after 'Frames:'");
     declared_frames_ = static_cast<int>(declared);
     frames_line_ = count.line;
 
-    expect("Frame", "after the frame count");
-    expect("Time:", "after 'Frame'");
-    const double frame_time = number_token("the frame time in seconds");
+    expect("Frame", [] { return std::string("after the frame count"); });
+    expect("Time:", [] { return std::string("after 'Frame'"); });
+    const double frame_time = number_token([] { return std::string("the frame time in seconds"); });
     if (!(frame_time > 0.0)) fail(last_line_, "frame time must be positive, got " + std::to_string(frame_time));
     motion_.frame_time_s = frame_time;
 
@@ -302,8 +346,8 @@ class Parser {
       double value = 0.0;
       const NumberStatus status = parse_number(start, q, value);
       if (status != NumberStatus::ok && count < channel_count) {
-        const std::string where = "in frame " + std::to_string(frame + 1) + ", channel " +
-                                  std::to_string(count + 1) + " (" + channel_label(count) + ")";
+        const std::string where = "in frame " + std::to_string(frame + 1) + ", channel " + std::to_string(count + 1) +
+                                  " (" + channel_label(count) + ")";
         if (status == NumberStatus::out_of_range)
           fail(line_, "value " + shown({start, static_cast<std::size_t>(q - start)}) + " " + where +
                           " out of range (|x| > 1e9)");
@@ -334,7 +378,8 @@ class Parser {
     // than the file itself could fill.
     const auto remaining = static_cast<std::size_t>(end_ - p_);
     const std::size_t max_rows = (remaining + 1) / (2 * static_cast<std::size_t>(channel_count));
-    const auto rows = static_cast<Eigen::Index>(std::min<std::size_t>(static_cast<std::size_t>(declared_frames_), max_rows));
+    const auto rows =
+        static_cast<Eigen::Index>(std::min<std::size_t>(static_cast<std::size_t>(declared_frames_), max_rows));
     motion_.channels.resize(rows, channel_count);
     double* out = motion_.channels.data();
 
@@ -361,12 +406,17 @@ class Parser {
         while (q != line_end && is_blank(*q)) ++q;
         if (q == line_end) break;
         if (count == channel_count) fail_frame(line_begin, line_end, frame, channel_count);
-        const char* first = q;
-        if (*first == '+') ++first;  // parse_number's rules, inlined for speed
         double value;
-        const auto [ptr, ec] = std::from_chars(first, line_end, value);
-        if (ec != std::errc() || (ptr != line_end && !is_blank(*ptr)) || !(std::fabs(value) <= kMaxMagnitude) ||
-            (first != q && *first == '-'))
+        const char* ptr = parse_plain_decimal(q, line_end, value);
+        if (ptr == nullptr) {
+          // Exponents, long mantissas, '+' signs: parse_number's rules, inlined.
+          const char* first = *q == '+' ? q + 1 : q;
+          const auto result = std::from_chars(first, line_end, value);
+          if (result.ec != std::errc() || (first != q && *first == '-'))
+            fail_frame(line_begin, line_end, frame, channel_count);
+          ptr = result.ptr;
+        }
+        if ((ptr != line_end && !is_blank(*ptr)) || !(std::fabs(value) <= kMaxMagnitude))
           fail_frame(line_begin, line_end, frame, channel_count);
         row[count++] = value;
         q = ptr;
@@ -412,9 +462,9 @@ Motion read_file(const std::filesystem::path& path) {
   char buffer[1 << 16];
   std::size_t n;
   while ((n = std::fread(buffer, 1, sizeof buffer, file)) > 0) text.append(buffer, n);
-  const bool failed = std::ferror(file) != 0;
+  const int read_errno = std::ferror(file) != 0 ? errno : 0;
   std::fclose(file);
-  if (failed) throw InputError(source, "read error");
+  if (read_errno != 0) throw InputError(source, std::string("cannot read: ") + std::strerror(read_errno));
   return parse(text, source);
 }
 
