@@ -1,4 +1,4 @@
-// stylecast bvh info|convert: inspect BVH files and convert between BVH and pose-vector text.
+// stylecast bvh info|convert|positions: inspect BVH files, convert to and from pose-vector text, print FK.
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "stylecast/bvh/bvh.hpp"
@@ -191,6 +192,8 @@ bvh::Motion pose_text_template(const ConvertOptions& opt, const kinematics::Pose
                            " (" + std::to_string(layout.skeleton.joint_count()) + " joints) needs " +
                            std::to_string(needed));
   } else if (poses.cols() == data::kH36mPoseDim) {
+    // A 99-value file without a template is an H3.6M file: run_convert maps its rotation
+    // convention to ours (pose_vector.hpp) before writing BVH.
     layout.skeleton = data::h36m_skeleton();
     layout.joint_channels = bvh::default_channel_layout(layout.skeleton);
     layout.frame_time_s = data::kH36mFrameTimeS;
@@ -235,7 +238,7 @@ void run_convert(const ConvertOptions& opt) {
       kinematics::PoseClip clip;
       clip.skeleton = layout.skeleton;
       clip.frame_time_s = layout.frame_time_s;
-      clip.poses = poses;
+      clip.poses = opt.skeleton.empty() ? data::h36m_to_canonical(poses) : poses;
       bvh::Motion motion;
       try {
         motion = bvh::from_pose_clip(clip, layout.joint_channels);
@@ -247,6 +250,69 @@ void run_convert(const ConvertOptions& opt) {
     }
   }
   std::cout << "wrote " << opt.out << " (" << frames << " frames)\n";
+}
+
+// ---------------------------------------------------------------------------------------
+// positions
+
+struct PositionsOptions {
+  std::string file;
+  std::string frames;  // "a:b:step", empty = all
+  bool json = false;
+};
+
+/// Frames a..b-1 every step; "a:b" or "a" also accepted, negative b counts from the end.
+std::vector<int> frame_selection(const std::string& spec, int frame_count) {
+  int a = 0, b = frame_count, step = 1;
+  if (!spec.empty()) {
+    std::vector<std::string> parts;
+    std::size_t start = 0;
+    for (std::size_t i = 0; i <= spec.size(); ++i)
+      if (i == spec.size() || spec[i] == ':') {
+        parts.push_back(spec.substr(start, i - start));
+        start = i + 1;
+      }
+    auto number = [&](const std::string& text, int fallback) {
+      if (text.empty()) return fallback;
+      int v = 0;
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size())
+        throw InputError("--frames", "'" + spec + "' is not a:b:step");
+      return v;
+    };
+    if (parts.size() > 3) throw InputError("--frames", "'" + spec + "' is not a:b:step");
+    a = number(parts[0], 0);
+    b = parts.size() > 1 ? number(parts[1], frame_count) : a + 1;
+    step = parts.size() > 2 ? number(parts[2], 1) : 1;
+    if (b < 0) b += frame_count;
+    if (step <= 0) throw InputError("--frames", "step must be positive");
+  }
+  std::vector<int> out;
+  for (int f = std::max(0, a); f < std::min(b, frame_count); f += step) out.push_back(f);
+  return out;
+}
+
+void run_positions(const PositionsOptions& opt) {
+  const bvh::Motion motion = bvh::read_file(opt.file);
+  const auto& names = motion.skeleton.joint_names;
+  nlohmann::ordered_json out;
+  out["file"] = opt.file;
+  out["unit"] = motion.skeleton.length_unit;
+  out["joints"] = names;
+  out["frames"] = nlohmann::ordered_json::array();
+  for (int f : frame_selection(opt.frames, motion.frame_count())) {
+    const kinematics::JointPositions p = bvh::joint_positions(motion, f);
+    if (opt.json) {
+      nlohmann::ordered_json positions = nlohmann::ordered_json::array();
+      for (int j = 0; j < p.rows(); ++j) positions.push_back({p(j, 0), p(j, 1), p(j, 2)});
+      out["frames"].push_back({{"index", f}, {"positions", positions}});
+    } else {
+      std::cout << "frame " << f << "\n";
+      for (int j = 0; j < p.rows(); ++j)
+        std::cout << "  " << pad(names[j], 16) << vector_text(p.row(j).transpose()) << "\n";
+    }
+  }
+  if (opt.json) std::cout << out.dump() << "\n";
 }
 
 }  // namespace
@@ -281,6 +347,15 @@ void add_bvh_commands(CLI::App& app) {
   convert->add_option("--fps", convert_opt->fps, "Frame rate of a .txt input (overrides the template's)")
       ->check(CLI::PositiveNumber);
   convert->callback([convert_opt] { run_convert(*convert_opt); });
+
+  auto positions_opt = std::make_shared<PositionsOptions>();
+  CLI::App* positions = bvh->add_subcommand(
+      "positions", "Print the world position of every joint (forward kinematics, the file's units) per frame");
+  positions->add_option("FILE", positions_opt->file, "BVH file")->required();
+  positions->add_option("--frames", positions_opt->frames, "Frames a:b:step (b exclusive, default all)");
+  positions->add_flag("--json", positions_opt->json,
+                      "One JSON object: {file, unit, joints, frames: [{index, positions: [[x,y,z], ...]}]}");
+  positions->callback([positions_opt] { run_positions(*positions_opt); });
 }
 
 }  // namespace stylecast::tools
