@@ -29,12 +29,16 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(cppzmq REQUIRED)
 
 # Where the tests and benchmarks look for ../shared/data (overridable, e.g. for a fetched copy).
 set(STYLECAST_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Motion data root (bandai2/, h36m/)")
 
+add_subdirectory(msgs)
 add_subdirectory(lib)
 add_subdirectory(tools)
+add_subdirectory(sim)
 
 if(STYLECAST_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,380 @@
+// PUB/SUB over inproc, ipc and tcp. No fixed ports (bind to *, read the endpoint back) and
+// no sleep-and-hope: a subscription reaches the publisher asynchronously (slow joiner), so
+// the tests re-send until the subscriber sees a message, under a bounded deadline.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <regex>
+
+#include "stylecast/transport/socket.hpp"
+#include "transport_samples.hpp"
+
+namespace stylecast::transport {
+namespace {
+
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+constexpr auto kHandshakeDeadline = 5s;
+
+// Calls send() then waits up to 10 ms for a message, until one arrives or the deadline.
+template <typename Send>
+std::optional<Result<Envelope, DecodeFailure>> receive_while_sending(Subscriber& sub, Send&& send,
+                                                                     Clock::duration deadline = kHandshakeDeadline) {
+  const auto until = Clock::now() + deadline;
+  while (Clock::now() < until) {
+    send();
+    if (auto got = sub.receive(10ms)) return got;
+  }
+  return std::nullopt;
+}
+
+// Reads everything already queued (the handshake may leave several copies).
+int drain(Subscriber& sub, std::chrono::milliseconds quiet = 50ms) {
+  int n = 0;
+  while (sub.receive_raw(quiet)) ++n;
+  return n;
+}
+
+TEST(Socket, InprocDeliversAPoseFrame) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  EXPECT_EQ(pub.bind("inproc://poses"), "inproc://poses");
+  Subscriber sut(context);
+  sut.connect("inproc://poses");
+  sut.subscribe(pose_topic("S1"));
+
+  const msgs::PoseFrame sent = test::sample_pose_msg();
+  auto got = receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), sent); });
+  ASSERT_TRUE(got) << "nothing received within " << std::chrono::duration<double>(kHandshakeDeadline).count() << " s";
+  ASSERT_TRUE(*got) << got->error().message;
+  EXPECT_EQ((*got)->topic, (Topic{TopicKind::kPose, "S1"}));
+  EXPECT_EQ(std::get<msgs::PoseFrame>((*got)->message).SerializeAsString(), sent.SerializeAsString());
+}
+
+TEST(Socket, TcpWildcardBindReportsTheActualPort) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  std::smatch match;
+  ASSERT_TRUE(std::regex_match(endpoint, match, std::regex(R"(tcp://127\.0\.0\.1:(\d+))"))) << endpoint;
+  EXPECT_GT(std::stoi(match[1]), 0);
+
+  Subscriber sut(context);
+  sut.connect(endpoint);
+  sut.subscribe_prefix("skeleton/");
+  const msgs::Skeleton sent = test::sample_skeleton_msg();
+  auto got = receive_while_sending(sut, [&] { pub.publish(skeleton_topic("S1"), sent); });
+  ASSERT_TRUE(got);
+  ASSERT_TRUE(*got) << got->error().message;
+  EXPECT_EQ(std::get<msgs::Skeleton>((*got)->message).stable_id(), sent.stable_id());
+}
+
+TEST(Socket, IpcWildcardBindReportsThePath) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  const std::string endpoint = pub.bind("ipc://*");
+  ASSERT_EQ(endpoint.rfind("ipc://", 0), 0u) << endpoint;
+  ASSERT_NE(endpoint, "ipc://*");
+  Subscriber sut(context);
+  sut.connect(endpoint);
+  sut.subscribe(status_topic("node-1"));
+  auto got = receive_while_sending(sut, [&] { pub.publish(status_topic("node-1"), test::sample_status_msg()); });
+  ASSERT_TRUE(got);
+  ASSERT_TRUE(*got) << got->error().message;
+  EXPECT_EQ((*got)->topic.kind, TopicKind::kStatus);
+}
+
+TEST(Socket, FanInSubscriberBindsPublishersConnect) {
+  Context context;
+  Subscriber sut(context);
+  const std::string endpoint = sut.bind("tcp://127.0.0.1:*");
+  sut.subscribe_prefix("");
+  Publisher pub(context, "ui");
+  pub.connect(endpoint);
+  auto got = receive_while_sending(sut, [&] { pub.publish(style_topic("S1"), test::sample_style_demo_preset()); });
+  ASSERT_TRUE(got);
+  ASSERT_TRUE(*got) << got->error().message;
+  EXPECT_EQ(std::get<msgs::StyleDemo>((*got)->message).preset(), "elderly");
+}
+
+// ZeroMQ matches prefixes: "pose/S1" also matches "pose/S10". subscribe() is exact.
+TEST(Socket, ExactSubscriptionIgnoresLongerTopicsWithThePrefix) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  pub.bind("inproc://exact");
+  Subscriber sut(context);
+  sut.connect("inproc://exact");
+  sut.subscribe(pose_topic("S1"));
+  Subscriber all(context);
+  all.connect("inproc://exact");
+  all.subscribe_prefix("pose/");
+
+  msgs::PoseFrame s10 = test::sample_pose_msg();
+  s10.mutable_header()->set_subject_id("S10");
+  const msgs::PoseFrame s1 = test::sample_pose_msg();
+  // Handshake both subscribers, then send S10 before S1: sut must skip S10.
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), s1); }));
+  ASSERT_TRUE(receive_while_sending(all, [&] { pub.publish(pose_topic("S1"), s1); }));
+  drain(sut);
+  drain(all);
+  pub.publish(pose_topic("S10"), s10);
+  pub.publish(pose_topic("S1"), s1);
+
+  auto got = sut.receive(1s);
+  ASSERT_TRUE(got && *got);
+  EXPECT_EQ((*got)->topic.name, "S1");
+  EXPECT_FALSE(sut.receive(50ms)) << "a second message arrived";
+  auto first = all.receive(1s);
+  ASSERT_TRUE(first && *first);
+  EXPECT_EQ((*first)->topic.name, "S10");
+}
+
+TEST(Socket, MalformedMessageIsATypedErrorAndTheSocketKeepsWorking) {
+  Context context;
+  Publisher pub(context, "fault-injector");
+  pub.bind("inproc://faults");
+  Subscriber sut(context);
+  sut.connect("inproc://faults");
+  sut.subscribe(pose_topic("S1"));
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), test::sample_pose_msg()); }));
+  drain(sut);
+
+  pub.publish_raw({pose_topic("S1"), "stylecast.msgs.PoseFrame", "garbage!"});
+  pub.publish_raw({pose_topic("S1")});
+  pub.publish_raw({pose_topic("S1"), "a", "b", "c", "d", "e", "f", "g", "h", "i", "j"});
+  pub.publish(pose_topic("S1"), test::sample_pose_msg());
+
+  DecodeErrorCounts rejected;
+  std::vector<DecodeError> errors;
+  int valid = 0;
+  while (auto got = sut.receive(200ms)) {
+    if (*got) {
+      ++valid;
+    } else {
+      rejected.add(got->error().error);
+      errors.push_back(got->error().error);
+    }
+  }
+  EXPECT_EQ(valid, 1);
+  EXPECT_EQ(errors, (std::vector<DecodeError>{DecodeError::kUnparsable, DecodeError::kFrameCount,
+                                              DecodeError::kFrameCount}));
+}
+
+TEST(Socket, ReceiveWithoutDataReturnsEmptyAfterTheTimeout) {
+  Context context;
+  Subscriber sut(context);
+  sut.bind("inproc://silent");
+  sut.subscribe_prefix("");
+  const auto start = Clock::now();
+  EXPECT_FALSE(sut.receive(50ms));
+  const auto waited = Clock::now() - start;
+  EXPECT_GE(waited, 50ms);
+  EXPECT_LT(waited, 2s);
+  EXPECT_FALSE(sut.receive_raw(0ms));
+}
+
+TEST(Socket, SocketFailuresThrowTransportError) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  Publisher second(context, "test-pub-2");
+  try {
+    second.bind(endpoint);
+    FAIL() << "binding " << endpoint << " twice succeeded";
+  } catch (const TransportError& e) {
+    EXPECT_EQ(e.error_number(), EADDRINUSE);
+    EXPECT_NE(std::string(e.what()).find(endpoint), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(second.bind("udp://127.0.0.1:5"), TransportError);
+  EXPECT_THROW(second.connect("127.0.0.1:5555"), TransportError);
+  EXPECT_THROW(second.bind("tcp://no-such-interface-xyz:*"), TransportError);
+}
+
+TEST(Socket, PublishingMisuseThrows) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  EXPECT_THROW(pub.publish("pose/S 1", test::sample_pose_msg()), std::invalid_argument);
+  EXPECT_THROW(pub.publish(skeleton_topic("S1"), test::sample_pose_msg()), std::invalid_argument);
+  EXPECT_THROW(Publisher(context, "bad id"), std::invalid_argument);
+  SocketOptions small;
+  small.max_message_bytes = 64;
+  Publisher limited(context, "limited", small);
+  EXPECT_THROW(limited.publish(prediction_topic("S1"), test::sample_window_msg()), std::length_error);
+}
+
+TEST(Socket, StampNumbersMessagesPerTopic) {
+  Context context;
+  Publisher sut(context, "sim");
+  msgs::Header h;
+  h.set_subject_id("S1");
+  sut.stamp("pose/S1", h);
+  EXPECT_EQ(h.sequence(), 1u);
+  sut.stamp("pose/S1", h);
+  EXPECT_EQ(h.sequence(), 2u);
+  sut.stamp("pose/S2", h);
+  EXPECT_EQ(h.sequence(), 1u);
+  EXPECT_EQ(h.publisher_id(), "sim");
+  EXPECT_EQ(h.subject_id(), "S1");
+  EXPECT_TRUE(h.has_publish_time());
+  EXPECT_GT(h.publish_time().seconds(), 1'700'000'000);
+}
+
+// With nobody reading, a PUB/SUB pair over inproc queues at most about SNDHWM + RCVHWM
+// messages; the rest are dropped, and publishing never blocks.
+TEST(Socket, HighWaterMarksBoundTheQueue) {
+  Context context;
+  SocketOptions options;
+  options.send_high_water_mark = 10;
+  options.receive_high_water_mark = 10;
+  Publisher pub(context, "flood", options);
+  pub.bind("inproc://flood");
+  Subscriber sut(context, options);
+  sut.connect("inproc://flood");
+  sut.subscribe_prefix("pose/");
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("handshake"), [] {
+    msgs::PoseFrame m = test::sample_pose_msg();
+    m.mutable_header()->set_subject_id("handshake");
+    return m;
+  }()); }));
+  drain(sut);
+
+  constexpr int kSent = 1000;
+  const auto start = Clock::now();
+  for (int i = 0; i < kSent; ++i) pub.publish(pose_topic("S1"), test::sample_pose_msg(i));
+  EXPECT_LT(Clock::now() - start, 5s) << "publishing blocked";
+  int received = 0;
+  while (auto got = sut.receive(100ms)) {
+    ASSERT_TRUE(*got) << got->error().message;
+    ++received;
+  }
+  std::cout << "[ hwm       ] " << received << " of " << kSent << " queued with SNDHWM = RCVHWM = 10\n";
+  EXPECT_GT(received, 0);
+  EXPECT_LE(received, 2 * (options.send_high_water_mark + options.receive_high_water_mark));
+}
+
+// ZMQ_MAXMSGSIZE: the subscriber drops a connection that sends an oversize frame; the
+// socket survives, reconnects, and later messages arrive.
+TEST(Socket, OversizeMessageIsDroppedByTheSubscriberWhichKeepsWorking) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  SocketOptions small;
+  small.max_message_bytes = 1024;
+  Subscriber sut(context, small);
+  sut.connect(endpoint);
+  sut.subscribe_prefix("");
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), test::sample_pose_msg()); }));
+  drain(sut);
+
+  const std::string oversize(4096, 'x');
+  pub.publish_raw({pose_topic("S1"), "stylecast.msgs.PoseFrame", oversize});
+  std::optional<Result<Envelope, DecodeFailure>> after;
+  const auto until = Clock::now() + kHandshakeDeadline;
+  int oversize_seen = 0;
+  while (Clock::now() < until) {
+    if (auto raw = sut.receive_raw(10ms)) {
+      if (raw->size() == 3 && raw->at(2).size() > small.max_message_bytes) ++oversize_seen;
+      if (decode(*raw)) {
+        after = decode(*raw);
+        break;
+      }
+      continue;
+    }
+    pub.publish(pose_topic("S1"), test::sample_pose_msg());
+  }
+  EXPECT_EQ(oversize_seen, 0);
+  ASSERT_TRUE(after) << "no message after the oversize one within the deadline";
+  EXPECT_TRUE(*after);
+  EXPECT_EQ(sut.restored_connection_count(), 1u);
+}
+
+// libzmq reports the dropped connection under its numeric address: only that publisher's
+// connection is restored, also when another endpoint is named by host.
+TEST(Socket, OnlyTheConnectionThatSentAnOversizeMessageIsRestored) {
+  Context context;
+  Publisher faulty(context, "faulty");
+  Publisher healthy(context, "healthy");
+  const std::string faulty_endpoint = faulty.bind("tcp://127.0.0.1:*");
+  const std::string healthy_endpoint = healthy.bind("tcp://127.0.0.1:*");
+  const std::string healthy_by_name = "tcp://localhost:" + healthy_endpoint.substr(healthy_endpoint.rfind(':') + 1);
+  SocketOptions small;
+  small.max_message_bytes = 1024;
+  Subscriber sut(context, small);
+  sut.connect(faulty_endpoint);
+  sut.connect(healthy_by_name);
+  sut.subscribe(pose_topic("S1"));
+  sut.subscribe(pose_topic("S2"));
+  msgs::PoseFrame s2 = test::sample_pose_msg();
+  s2.mutable_header()->set_subject_id("S2");
+  auto handshake = [&](Publisher& pub, const std::string& subject, const msgs::PoseFrame& m) {
+    const auto until = Clock::now() + kHandshakeDeadline;
+    while (Clock::now() < until) {
+      pub.publish(pose_topic(subject), m);
+      while (auto got = sut.receive(10ms))
+        if (*got && (*got)->topic.name == subject) return true;
+    }
+    return false;
+  };
+  ASSERT_TRUE(handshake(faulty, "S1", test::sample_pose_msg()));
+  ASSERT_TRUE(handshake(healthy, "S2", s2));
+
+  faulty.publish_raw({pose_topic("S1"), "stylecast.msgs.PoseFrame", std::string(4096, 'x')});
+  ASSERT_TRUE(handshake(faulty, "S1", test::sample_pose_msg())) << "the faulty publisher's connection stayed down";
+  EXPECT_EQ(sut.restored_connection_count(), 1u) << "the host-name endpoint was reconnected too";
+  ASSERT_TRUE(handshake(healthy, "S2", s2));
+}
+
+TEST(Socket, AnEndpointGivenByHostNameIsRestoredToo) {
+  Context context;
+  Publisher pub(context, "faulty");
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  SocketOptions small;
+  small.max_message_bytes = 1024;
+  Subscriber sut(context, small);
+  sut.connect("tcp://localhost:" + endpoint.substr(endpoint.rfind(':') + 1));
+  sut.subscribe(pose_topic("S1"));
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), test::sample_pose_msg()); }));
+  drain(sut);
+  pub.publish_raw({pose_topic("S1"), "stylecast.msgs.PoseFrame", std::string(4096, 'x')});
+  auto got = receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), test::sample_pose_msg()); });
+  ASSERT_TRUE(got && *got) << "the connection stayed down";
+  EXPECT_EQ(sut.restored_connection_count(), 1u);
+}
+
+// inproc bypasses ZMQ_MAXMSGSIZE; the codec's bound still rejects the payload.
+TEST(Socket, OversizeOverInprocIsRejectedByTheCodec) {
+  Context context;
+  Publisher pub(context, "test-pub");
+  pub.bind("inproc://big");
+  SocketOptions small;
+  small.max_message_bytes = 1024;
+  Subscriber sut(context, small);
+  sut.connect("inproc://big");
+  sut.subscribe_prefix("");
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), test::sample_pose_msg()); }));
+  drain(sut);
+  pub.publish_raw({pose_topic("S1"), "stylecast.msgs.PoseFrame", std::string(4096, 'x')});
+  auto got = sut.receive(1s);
+  ASSERT_TRUE(got);
+  ASSERT_FALSE(*got);
+  EXPECT_EQ(got->error().error, DecodeError::kOversize);
+}
+
+TEST(Socket, ContextMayGoOutOfScopeBeforeItsSockets) {
+  std::optional<Publisher> pub;
+  std::optional<Subscriber> sub;
+  {
+    Context context;
+    pub.emplace(context, "test-pub");
+    sub.emplace(context);
+  }
+  pub->bind("inproc://orphan");
+  sub->connect("inproc://orphan");
+  sub->subscribe_prefix("");
+  auto got = receive_while_sending(*sub, [&] { pub->publish(pose_topic("S1"), test::sample_pose_msg()); });
+  ASSERT_TRUE(got && *got);
+}
+
+}  // namespace
+}  // namespace stylecast::transport
