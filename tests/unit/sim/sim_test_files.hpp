@@ -1,0 +1,48 @@
+#pragma once
+// Small take files for the simulator's unit tests, written to a temporary directory.
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace stylecast::sim::test {
+
+class TempDir {
+ public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = std::filesystem::temp_directory_path() /
+            ("stylecast-sim-unit-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
+
+/// A two-joint BVH take: `frames` frames, the root's X position = the frame number (so a
+/// test can read which frame of the file it got), `frame_time_s` apart. `bone` changes the
+/// skeleton (its child offset).
+inline std::string tiny_bvh(int frames, double frame_time_s = 0.1, double bone = 10.0) {
+  std::string text =
+      "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+      "Yrotation\n\tJOINT Head\n\t{\n\t\tOFFSET 0 " +
+      std::to_string(bone) +
+      " 0\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0 1 0\n\t\t}\n\t}\n}\n"
+      "MOTION\nFrames: " +
+      std::to_string(frames) + "\nFrame Time: " + std::to_string(frame_time_s) + "\n";
+  for (int f = 0; f < frames; ++f) text += std::to_string(f) + " 0 0 0 0 0 0 0 0\n";
+  return text;
+}
+
+}  // namespace stylecast::sim::test
