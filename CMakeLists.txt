@@ -39,6 +39,7 @@ add_subdirectory(msgs)
 add_subdirectory(lib)
 add_subdirectory(tools)
 add_subdirectory(sim)
+add_subdirectory(node)
 
 if(STYLECAST_BUILD_TESTS)
   enable_testing()

@@ -39,6 +39,9 @@ std::shared_ptr<const LoadedTake> load_take_file(const std::filesystem::path& pa
       throw InputError(take->source, "H3.6M files replay at 25 or 50 fps, not " + std::to_string(options.h36m_fps));
     kinematics::PoseSequence poses = data::read_pose_text(path, data::kH36mPoseDim);
     if (options.h36m_fps == 25) poses = data::keep_even_frames(poses);
+    // The wire speaks our rotation convention (pose_vector.hpp), not the file's transposed one,
+    // so every subscriber's FK and quaternions are right.
+    poses = data::h36m_to_canonical(poses);
     take->clip.skeleton = data::h36m_skeleton();
     take->clip.frame_time_s = options.h36m_fps == 25 ? data::kH36mFrameTimeS : data::kH36mFileFrameTimeS;
     take->clip.poses = std::move(poses);

@@ -21,4 +21,61 @@ stylecast_unit_tests(bvh stylecast_motion)
 stylecast_unit_tests(kinematics stylecast_motion)
 stylecast_unit_tests(data stylecast_data)
 stylecast_unit_tests(eval stylecast_eval)
+stylecast_unit_tests(model stylecast_model stylecast_train)
 stylecast_unit_tests(tools stylecast_motion)
+if(TARGET test_tools)
+  # The tools tests run build/bin/stylecast and read its --json output.
+  add_dependencies(test_tools stylecast)
+  target_link_libraries(test_tools PRIVATE nlohmann_json::nlohmann_json)
+endif()
+stylecast_unit_tests(transport stylecast_transport)
+stylecast_unit_tests(runtime stylecast_runtime)
+
+# Python clients decode what the C++ codec writes: python_decode.py runs the writer, then
+# decodes every message type with the protoc-generated modules in build/python.
+add_executable(transport_sample_writer integration/transport_sample_writer.cpp)
+target_link_libraries(transport_sample_writer PRIVATE stylecast_transport)
+target_include_directories(transport_sample_writer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+add_dependencies(transport_sample_writer stylecast_msgs_python)
+add_test(NAME transport_python_decode
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/python_decode.py
+                 --writer $<TARGET_FILE:transport_sample_writer> --work-dir ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(transport_python_decode PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 60
+                     ENVIRONMENT PYTHONPATH=${CMAKE_BINARY_DIR}/python)
+
+# stylecast-sim: unit tests of its core (pacing, scenarios, faults) and multi-process tests
+# that start build/bin/stylecast-sim and subscribe to it.
+if(TARGET stylecast_sim_core)
+  stylecast_unit_tests(sim stylecast_sim_core)
+  add_executable(test_sim_integration integration/sim/sim_integration_test.cpp)
+  target_link_libraries(test_sim_integration PRIVATE stylecast_transport nlohmann_json::nlohmann_json
+                        GTest::gtest GTest::gtest_main)
+  target_include_directories(test_sim_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(test_sim_integration PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+  add_dependencies(test_sim_integration stylecast-sim)
+  gtest_discover_tests(test_sim_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+endif()
+
+# stylecast topic list|echo|hz: runs build/bin/stylecast against a publisher in the test
+# (and, when it is built, against build/bin/stylecast-sim replaying a take).
+add_executable(test_topic_tools integration/topic/topic_tools_test.cpp)
+target_link_libraries(test_topic_tools PRIVATE stylecast_transport nlohmann_json::nlohmann_json
+                      GTest::gtest GTest::gtest_main)
+target_include_directories(test_topic_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(test_topic_tools PRIVATE
+  STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+  STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(test_topic_tools stylecast)
+if(TARGET stylecast-sim)
+  target_compile_definitions(test_topic_tools PRIVATE STYLECAST_HAVE_SIM)
+  add_dependencies(test_topic_tools stylecast-sim)
+endif()
+gtest_discover_tests(test_topic_tools DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+
+# Outside judge: Blender's BVH importer reads what we write; its pose bones match our FK.
+add_test(NAME blender_bvh_import
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/blender_bvh_check.sh
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${STYLECAST_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender)
+set_tests_properties(blender_bvh_import PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 600)

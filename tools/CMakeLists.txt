@@ -1,5 +1,5 @@
 # build/bin/stylecast: the command-line front end. One file per command family.
 file(GLOB tool_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(stylecast ${tool_sources})
-target_link_libraries(stylecast PRIVATE stylecast_eval stylecast_data stylecast_motion CLI11::CLI11
+target_link_libraries(stylecast PRIVATE stylecast_train stylecast_model stylecast_eval stylecast_transport stylecast_data stylecast_motion CLI11::CLI11
                                         nlohmann_json::nlohmann_json)

@@ -6,10 +6,13 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/eval/h36m_eval.hpp"
+#include "stylecast/model/motion_model.hpp"
 
 namespace stylecast::tools {
 namespace {
@@ -17,13 +20,20 @@ namespace {
 struct EvalH36mOptions {
   std::string data_dir;
   std::string baseline;
-  // std::string model_dir;  // --model DIR: a trained model, added with the model code.
+  std::string model_dir;  // --model DIR: a trained model (model/motion_model.hpp)
   std::vector<int> windows = {data::kSrnnWindowCount, 256};
   std::vector<std::string> actions;
   std::string json_path;
   bool no_reference = false;
   bool quiet = false;
 };
+
+/// The "data" line of a model's training summary (what was loaded, which duplicates were dropped).
+std::string model_training_data(const model::MotionModel& m) {
+  const auto j = nlohmann::json::parse(m.info().training_json, nullptr, false);
+  if (j.is_object() && j.contains("data") && j["data"].is_string()) return j["data"].get<std::string>();
+  return "(no training summary in model.json)";
+}
 
 void run_eval_h36m(const EvalH36mOptions& opt) {
   std::error_code ec;
@@ -37,12 +47,23 @@ void run_eval_h36m(const EvalH36mOptions& opt) {
   eval::Predictor predictor;
   std::string method;
   std::string note;
-  if (opt.baseline == "zero-velocity") {
+  std::shared_ptr<model::MotionModel> motion_model;
+  if (!opt.model_dir.empty()) {
+    motion_model = std::make_shared<model::MotionModel>(model::MotionModel::load(opt.model_dir));
+    if (motion_model->info().pose_dim() != data::kH36mPoseDim)
+      throw InputError(opt.model_dir, "not an H3.6M model (poses of " + std::to_string(motion_model->info().pose_dim()) +
+                                          " values, the benchmark needs 99)");
+    predictor = [motion_model](const kinematics::PoseSequence& history, int frames) {
+      return motion_model->predict(history, frames);
+    };
+    method = "model " + std::filesystem::path(opt.model_dir).lexically_normal().filename().string();
+    note = "model trained on: " + model_training_data(*motion_model);
+  } else if (opt.baseline == "zero-velocity") {
     predictor = eval::zero_velocity_predictor();
     method = "zero-velocity";
     note = "zero-velocity is not trained: no train/test leak to remove.";
   } else {
-    std::cerr << "stylecast: give --baseline zero-velocity\n";
+    std::cerr << "stylecast: give --baseline zero-velocity or --model DIR\n";
     throw ExitRequest{3};
   }
 
@@ -87,10 +108,11 @@ void add_eval_commands(CLI::App& app) {
       ->envname("STYLECAST_DATA")
       ->option_text("DIR")
       ->required();
-  h36m->add_option("--baseline", opt->baseline, "Method to evaluate: zero-velocity (repeat the last input frame)")
-      ->check(CLI::IsMember({"zero-velocity"}))
-      ->required();
-  // --model DIR (a trained model) joins here; then --baseline and --model exclude each other.
+  auto* baseline =
+      h36m->add_option("--baseline", opt->baseline, "Method to evaluate: zero-velocity (repeat the last input frame)")
+          ->check(CLI::IsMember({"zero-velocity"}));
+  auto* model_opt = h36m->add_option("--model", opt->model_dir, "A trained H3.6M model directory, e.g. models/h36m");
+  baseline->excludes(model_opt);
   h36m->add_option("--windows", opt->windows,
                    "Window counts to evaluate, comma-separated: 8 (SRNN windows), 256, or both (default 8,256)")
       ->delimiter(',')

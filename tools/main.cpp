@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "stylecast 0.1.0");
   stylecast::tools::add_bvh_commands(app);
   stylecast::tools::add_eval_commands(app);
+  stylecast::tools::add_train_commands(app);
+  stylecast::tools::add_predict_commands(app);
+  stylecast::tools::add_style_eval_commands(app);
+  stylecast::tools::add_topic_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -44,26 +44,39 @@ void TopicStatistics::SequenceTracker::feed(std::uint64_t sequence) {
       counts_.missing += sequence - highest_ - 1;
       // Remember individually only what is within the horizon of the new highest.
       const std::uint64_t lowest_kept = sequence > kSequenceHorizon ? sequence - kSequenceHorizon + 1 : 1;
-      for (std::uint64_t s = std::max(highest_ + 1, lowest_kept); s < sequence; ++s) missing_.insert(missing_.end(), s);
+      const std::uint64_t from = std::max(highest_ + 1, lowest_kept);
+      const std::uint64_t id = next_gap_id_++;
+      OpenGap& gap = open_gaps_[id];
+      gap.closable = from == highest_ + 1;
+      for (std::uint64_t s = from; s < sequence; ++s) missing_.emplace_hint(missing_.end(), s, id);
+      gap.remembered = sequence - from;
+      if (gap.remembered == 0) open_gaps_.erase(id);
     }
     highest_ = sequence;
-    if (highest_ > kSequenceHorizon)
-      missing_.erase(missing_.begin(), missing_.upper_bound(highest_ - kSequenceHorizon));
+    while (!missing_.empty() && highest_ > kSequenceHorizon && missing_.begin()->first <= highest_ - kSequenceHorizon)
+      forget_missing(missing_.begin());
     return;
   }
   if (sequence == highest_) {
     ++counts_.duplicates;
     return;
   }
-  if (missing_.erase(sequence) > 0) {
+  if (const auto it = missing_.find(sequence); it != missing_.end()) {
     --counts_.missing;
     ++counts_.out_of_order;
+    const auto gap = open_gaps_.find(it->second);
+    missing_.erase(it);
+    if (--gap->second.remembered == 0) {
+      if (gap->second.closable) --counts_.gaps;  // every number of it arrived: reordering, not loss
+      open_gaps_.erase(gap);
+    }
     return;
   }
   if (sequence == 1) {
     ++counts_.restarts;
     first_ = highest_ = 1;
     missing_.clear();  // what the previous run missed stays counted
+    open_gaps_.clear();
     return;
   }
   // Before our first message (it overtook this one as we joined), or too old to know.
@@ -72,6 +85,14 @@ void TopicStatistics::SequenceTracker::feed(std::uint64_t sequence) {
     return;
   }
   ++counts_.duplicates;
+}
+
+// A missing number leaves memory for good: its gap can no longer close.
+void TopicStatistics::SequenceTracker::forget_missing(std::map<std::uint64_t, std::uint64_t>::iterator it) {
+  const auto gap = open_gaps_.find(it->second);
+  missing_.erase(it);
+  gap->second.closable = false;
+  if (--gap->second.remembered == 0) open_gaps_.erase(gap);
 }
 
 PublisherReport TopicStatistics::SequenceTracker::report(const std::string& publisher_id) const {

@@ -161,8 +161,37 @@ TEST(TopicStatisticsSequence, LateNumberIsOutOfOrderAndNoLongerMissing) {
   const SequenceCounts c = counts_after({1, 2, 4, 3, 5});
   EXPECT_EQ(c.missing, 0u) << describe(c);
   EXPECT_EQ(c.out_of_order, 1u);
-  EXPECT_EQ(c.gaps, 1u);  // the gap was seen, then filled
+  EXPECT_EQ(c.gaps, 0u);  // the gap was seen, then filled: reordering, not loss
   EXPECT_EQ(c.duplicates, 0u);
+}
+
+TEST(TopicStatisticsSequence, PartlyFilledGapStaysAGap) {
+  const SequenceCounts c = counts_after({1, 5, 3, 6, 4});
+  EXPECT_EQ(c.missing, 1u) << describe(c);  // 2
+  EXPECT_EQ(c.gaps, 1u);
+  EXPECT_EQ(c.out_of_order, 2u);
+}
+
+TEST(TopicStatisticsSequence, OnlyTheFilledOfSeveralGapsCloses) {
+  const SequenceCounts c = counts_after({1, 3, 5, 4, 6});
+  EXPECT_EQ(c.missing, 1u) << describe(c);  // 2
+  EXPECT_EQ(c.gaps, 1u);
+  EXPECT_EQ(c.out_of_order, 1u);
+}
+
+TEST(TopicStatisticsSequence, GapBeyondTheHorizonNeverCloses) {
+  constexpr std::uint64_t kH = TopicStatistics::kSequenceHorizon;
+  TopicStatistics sut;
+  Clock::time_point t = kT0;
+  auto feed = [&](std::uint64_t s) { sut.feed("pose/S1", header(s), t += milliseconds(1)); };
+  feed(1);
+  feed(3);            // 2 missing
+  feed(3 + kH);       // 2 leaves memory
+  feed(2);            // late beyond memory: out of order, still missing
+  const SequenceCounts c = sut.report("pose/S1")->sequence;
+  EXPECT_EQ(c.gaps, 2u) << describe(c);
+  EXPECT_EQ(c.missing, 1u + (kH - 1));
+  EXPECT_EQ(c.out_of_order, 1u);
 }
 
 TEST(TopicStatisticsSequence, RepeatOfTheHighestIsADuplicate) {

@@ -10,7 +10,8 @@
 // Sequence rules, per (publisher_id, topic), against the highest sequence seen so far:
 //  - the first message starts the count: earlier ones (sent before we joined) are not missing;
 //  - highest + 1 is in order; highest + k (k > 1) is one gap of k - 1 missing messages;
-//  - a number that is missing arrives later: out of order, and no longer missing;
+//  - a number that is missing arrives later: out of order, and no longer missing (a gap
+//    whose numbers all arrived this way is no longer a gap: that was reordering, not loss);
 //  - highest itself, or another number already received: a duplicate;
 //  - 1 after a higher number: the publisher restarted (counting starts again from 1);
 //  - 0: not set (unsequenced), ignored by the rules above.
@@ -25,7 +26,6 @@
 #include <deque>
 #include <map>
 #include <optional>
-#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -38,7 +38,7 @@ namespace stylecast::transport {
 /// Sequence-number health of one publisher on one topic, or summed over publishers.
 struct SequenceCounts {
   std::uint64_t missing = 0;       ///< numbers skipped and not received (yet)
-  std::uint64_t gaps = 0;          ///< jumps forward by more than 1 (each may miss several)
+  std::uint64_t gaps = 0;          ///< runs of consecutive missing numbers; a run whose numbers all arrived late no longer counts
   std::uint64_t duplicates = 0;    ///< numbers received again
   std::uint64_t out_of_order = 0;  ///< arrived after a higher number
   std::uint64_t restarts = 0;      ///< fell back to 1: the publisher restarted
@@ -132,8 +132,16 @@ class TopicStatistics {
    private:
     std::uint64_t messages_ = 0;
     std::uint64_t first_ = 0;
+    struct OpenGap {
+      std::uint64_t remembered = 0;  // its numbers still in missing_
+      bool closable = true;          // false once some of its numbers are beyond memory
+    };
+    void forget_missing(std::map<std::uint64_t, std::uint64_t>::iterator it);
+
     std::uint64_t highest_ = 0;  // 0: nothing sequenced seen yet
-    std::set<std::uint64_t> missing_;  // within kSequenceHorizon below highest_
+    std::map<std::uint64_t, std::uint64_t> missing_;  // number -> its gap; within kSequenceHorizon below highest_
+    std::map<std::uint64_t, OpenGap> open_gaps_;      // by gap id
+    std::uint64_t next_gap_id_ = 0;
     SequenceCounts counts_;
   };
 
