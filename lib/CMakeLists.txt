@@ -22,6 +22,13 @@ stylecast_area(stylecast_data DIRS data DEPS stylecast_motion)
 stylecast_area(stylecast_eval DIRS eval DEPS stylecast_data PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # ZeroMQ PUB/SUB, the wire codec, topics, message <-> pose conversions. ZeroMQ stays private.
 stylecast_area(stylecast_transport DIRS transport DEPS stylecast_motion stylecast_msgs PRIVATE_DEPS cppzmq)
+# Launch files (parsing, variables) and the process supervisor of `stylecast launch`.
+stylecast_area(stylecast_launch DIRS launch DEPS stylecast_motion PRIVATE_DEPS yaml-cpp)
+# Pictures: stick figures of motions over time and error-curve plots, PNG via cairo (private).
+# GLOBAL: tests/unit/render reads the PNGs back with cairo.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)
+stylecast_area(stylecast_render DIRS render DEPS stylecast_motion PRIVATE_DEPS PkgConfig::CAIRO)
 
 # The motion model (behavior encoder, policy, model directory) and its trainer. libtorch is a
 # private dependency: the public headers of both areas are free of torch.
@@ -29,14 +36,8 @@ find_package(Torch REQUIRED)
 stylecast_area(stylecast_model DIRS model DEPS stylecast_data PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval PRIVATE_DEPS ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
 # The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log.
-stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model stylecast_transport)
-# The Eigen network kernels are the node's hot path: built for AVX2/FMA when the compiler can
-# (the build machine's CPU class). EIGEN_MAX_ALIGN_BYTES=16 keeps Eigen's heap blocks the same as
-# in every other translation unit, so matrices cross the file boundary safely.
-include(CheckCXXCompilerFlag)
-option(STYLECAST_AVX2_KERNELS "Build runtime/eigen_policy.cpp with -mavx2 -mfma" ON)
-check_cxx_compiler_flag("-mavx2 -mfma" STYLECAST_HAVE_AVX2_FLAGS)
-if(STYLECAST_AVX2_KERNELS AND STYLECAST_HAVE_AVX2_FLAGS)
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/runtime/eigen_policy.cpp PROPERTIES
-    COMPILE_OPTIONS "-mavx2;-mfma" COMPILE_DEFINITIONS "EIGEN_MAX_ALIGN_BYTES=16")
-endif()
+# runtime/eigen_policy.cpp has Eigen route its float matrix products to BLAS (EIGEN_USE_BLAS):
+# Debian's OpenBLAS picks AVX2/AVX-512 kernels at run time, which a portable -O3 build of
+# Eigen's own kernels (SSE2) cannot; the same library libtorch already loads.
+find_package(BLAS REQUIRED)
+stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model stylecast_transport PRIVATE_DEPS BLAS::BLAS)

@@ -1,0 +1,229 @@
+#pragma once
+// The node's per-subject MDP state and the rules that keep it, free of sockets: decoded
+// messages go in (with the time they were received), windows due for prediction and
+// counted rejections come out. Unit-testable with a fake Predictor.
+//
+// Rules, per subject (pose/<s>, skeleton/<s>, style/<s> name the subject):
+//  - Skeleton: must match the model (Predictor::check_skeleton) and its frame time (2 %),
+//    else rejected SKELETON_MISMATCH, counted once per (publisher, sequence): latched
+//    re-sends of the same message are ignored. A new accepted skeleton resets the history.
+//  - PoseFrame: needs the subject's accepted skeleton (UNKNOWN_SKELETON; SKELETON_MISMATCH
+//    when it names the rejected one); before the first skeleton, up to pending_frames wait
+//    for it. Layout and values checked (pose_from_msg reasons).
+//    frame_index against the last accepted one:
+//      equal                         DUPLICATE, dropped
+//      lower, header.sequence == 1 after a higher one, or lower by more than
+//      restart_frames                 the stream restarted: history reset, accepted
+//      lower otherwise               OUT_OF_ORDER, dropped
+//      higher by 1                   accepted
+//      higher by 2..max_bridge+1     the missing frames are bridged (interpolated: root
+//                                    position linearly, rotations by slerp), counted
+//      higher by more                history reset (counted), accepted as the first frame
+//  - StyleDemo (acted on once per (publisher, sequence)): a demonstration is checked
+//    (subject's skeleton, >= demo_min frames) and encoded into b once; a preset is looked up
+//    in the style library; clear returns to HISTORY. The new style applies from the next
+//    window. A demonstration that arrives before the subject's skeleton waits for it.
+//  - HISTORY style: b is encoded from the subject's own last demo_length frames, refreshed
+//    when (frame_index + phase) crosses a multiple of history_style_refresh, phase a hash of
+//    the subject id: deterministic (two nodes on one stream agree) and staggered across
+//    subjects (no burst of encodings on one frame). Encoded at once when a window is due
+//    without one.
+//  - Windows: after stride accepted frames (bridged frames count) a window is due; when
+//    several fell due since the last computed one, only the newest is computed and the rest
+//    are counted as skipped.
+//  - Timeout: a subject without a pose frame for subject_timeout (without any message, if it
+//    never sent a pose) is dropped by expire(), its final counters kept for the status.
+// A subject's bad input never touches another subject's state.
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "stylecast/msgs/pose.pb.h"
+#include "stylecast/msgs/prediction.pb.h"
+#include "stylecast/msgs/skeleton.pb.h"
+#include "stylecast/msgs/status.pb.h"
+#include "stylecast/msgs/style.pb.h"
+#include "stylecast/runtime/predictor.hpp"
+#include "stylecast/runtime/style_library.hpp"
+#include "stylecast/transport/codec.hpp"
+#include "stylecast/transport/convert.hpp"
+
+namespace stylecast::runtime {
+
+using Clock = std::chrono::steady_clock;
+
+struct TrackerOptions {
+  int window = 0;          ///< m: frames a window covers at least (0: the model's window)
+  int stride = 0;          ///< K: a window every K accepted frames (0: every m frames)
+  int horizon = 0;         ///< frames per PredictedWindow (0: m; at least m)
+  int max_bridge_frames = 5;   ///< longest gap (missing frames) bridged by interpolation
+  int restart_frames = 30;     ///< a frame_index this far back means the stream restarted
+  std::chrono::milliseconds subject_timeout{5000};
+  int history_style_refresh = 30;  ///< frames between re-encodings of b in HISTORY mode
+  std::size_t dropped_kept = 16;   ///< dropped subjects whose final counters are kept
+  /// Pose frames kept while the subject's first skeleton is on its way (slow joiner: the
+  /// latched skeleton arrives up to a latch period after the first frames); replayed once it
+  /// is accepted. Beyond this, the oldest are rejected UNKNOWN_SKELETON.
+  std::size_t pending_frames = 64;
+};
+
+/// Where a subject's style comes from now.
+struct StyleInUse {
+  msgs::StyleSource source = msgs::STYLE_SOURCE_HISTORY;
+  std::string name;
+  std::string request_publisher_id;
+  std::uint64_t request_sequence = 0;
+  Eigen::VectorXf b;  ///< empty in HISTORY mode until first encoded
+
+  msgs::StyleState to_msg() const;
+};
+
+/// Rejections of one reason: count and the most recent message.
+struct ReasonCount {
+  std::uint64_t count = 0;
+  std::string last_message;
+};
+
+/// Latencies of recent windows (a ring of the last kCapacity samples with their times).
+class LatencyWindow {
+ public:
+  static constexpr std::size_t kCapacity = 2048;
+  void add(std::chrono::nanoseconds latency, Clock::time_point when);
+  /// Percentiles over the samples of the last `span` before `now`.
+  msgs::LatencyStats to_msg(Clock::time_point now, std::chrono::seconds span = std::chrono::seconds(10)) const;
+
+ private:
+  std::deque<std::pair<Clock::time_point, std::chrono::nanoseconds>> samples_;
+};
+
+/// What is kept per subject.
+struct SubjectState {
+  std::string id;
+  // Skeleton
+  std::optional<kinematics::Skeleton> skeleton;
+  transport::PoseLayout layout;
+  std::string skeleton_publisher;
+  std::uint64_t skeleton_sequence = 0;
+  std::uint64_t rejected_skeleton_id = 0;  ///< a skeleton rejected as not the model's
+  std::string rejected_skeleton_key;       ///< publisher/sequence of that rejection
+  // Poses
+  std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) accepted poses
+  std::unique_ptr<PredictorState> policy;
+  std::optional<std::uint64_t> last_frame_index;
+  std::uint64_t first_frame_index = 0;  ///< first accepted (0: none yet)
+  std::uint64_t reported_last_index = 0;
+  std::uint64_t last_sequence = 0;
+  std::string last_publisher;
+  google::protobuf::Timestamp last_capture_time;
+  Clock::time_point last_receive{};
+  Clock::time_point last_activity{};
+  bool seen_pose = false;
+  // Style
+  StyleInUse style;
+  std::string style_request_key;  ///< publisher/sequence of the last StyleDemo acted on
+  std::optional<msgs::StyleDemo> pending_demo;  ///< waiting for the skeleton
+  std::deque<msgs::PoseFrame> pending_poses;    ///< waiting for the first skeleton
+  long frames_since_style_encode = 0;
+  std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY encoding
+  std::uint64_t style_phase = 0;
+  // Windows
+  int frames_since_window = 0;
+  int windows_due = 0;
+  // Counters
+  std::uint64_t frames_in = 0, windows_out = 0, gaps_bridged = 0, frames_bridged = 0, history_resets = 0,
+                windows_skipped = 0;
+  std::map<msgs::RejectReason, ReasonCount> rejected;
+  LatencyWindow latency;
+
+  msgs::SubjectStatus to_msg(Clock::time_point now) const;
+};
+
+/// Something the log should say: a rejection or a noteworthy event of one subject.
+struct Notice {
+  enum class Level { kInfo, kWarning };
+  Level level = Level::kWarning;
+  std::string subject;  ///< empty: not attributed
+  std::string key;      ///< for rate limiting: the reason ("non_finite", "gap_bridged", ...)
+  std::string text;
+};
+
+/// A window ready to publish (the header, compute_latency and style still to be stamped by
+/// the caller; style and model_id are set).
+struct ComputedWindow {
+  std::string subject;
+  msgs::PredictedWindow window;
+  Clock::time_point last_receive;  ///< receipt of the last observed frame (for compute_latency)
+};
+
+class SubjectTracker {
+ public:
+  /// `predictor` and `library` (may be null) must outlive the tracker.
+  SubjectTracker(const Predictor& predictor, TrackerOptions options, const StyleLibrary* library = nullptr);
+
+  void on_skeleton(const msgs::Skeleton& msg, Clock::time_point now);
+  void on_pose(const msgs::PoseFrame& msg, Clock::time_point now);
+  void on_style(const msgs::StyleDemo& msg, Clock::time_point now);
+  /// A message the codec rejected: counted on its subject when the topic names one.
+  void on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now);
+  /// Dispatches a decoded envelope (prediction/status messages are ignored).
+  void on_envelope(const transport::Envelope& envelope, Clock::time_point now);
+
+  /// Drops subjects silent for longer than the timeout; returns their ids.
+  std::vector<std::string> expire(Clock::time_point now);
+
+  /// Subjects with a window due.
+  std::vector<std::string> due_subjects() const;
+  /// Computes the due windows of all subjects (batched through Predictor::rollout_batch).
+  /// A subject whose computation throws is counted and skipped; the others are served.
+  std::vector<ComputedWindow> compute_due();
+  /// Records that a window was published (latency since the frame's receipt).
+  void record_published(const std::string& subject, std::chrono::nanoseconds latency, Clock::time_point now);
+
+  /// Log lines since the last call.
+  std::vector<Notice> take_notices();
+
+  const std::map<std::string, SubjectState>& subjects() const { return subjects_; }
+  const SubjectState* find(const std::string& subject) const;
+  const std::map<msgs::RejectReason, ReasonCount>& unattributed() const { return unattributed_; }
+  const std::deque<msgs::SubjectStatus>& dropped() const { return dropped_; }
+  std::uint64_t subjects_dropped() const { return subjects_dropped_; }
+  /// Status of everything (header left to the caller).
+  msgs::NodeStatus status(Clock::time_point now) const;
+
+  int horizon() const { return horizon_; }
+  int stride() const { return stride_; }
+  const TrackerOptions& options() const { return options_; }
+
+ private:
+  SubjectState& subject(const std::string& id, Clock::time_point now);
+  void reject(SubjectState& s, msgs::RejectReason reason, const std::string& text);
+  void notice(const SubjectState& s, const std::string& key, const std::string& text,
+              Notice::Level level = Notice::Level::kInfo);
+  void reset_history(SubjectState& s, const std::string& why);
+  void accept_pose(SubjectState& s, const Eigen::VectorXd& pose);
+  void apply_style(SubjectState& s, const msgs::StyleDemo& msg);
+  void refresh_history_style(SubjectState& s);
+
+  const Predictor& predictor_;
+  TrackerOptions options_;
+  const StyleLibrary* library_;
+  int stride_, horizon_;
+  std::size_t keep_frames_;
+  std::map<std::string, SubjectState> subjects_;
+  std::map<msgs::RejectReason, ReasonCount> unattributed_;
+  std::deque<msgs::SubjectStatus> dropped_;
+  std::uint64_t subjects_dropped_ = 0;
+  LatencyWindow all_latency_;
+  std::vector<Notice> notices_;
+};
+
+/// Interpolates between two poses: root position linearly, each joint rotation by slerp.
+/// t in [0, 1].
+Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t);
+
+}  // namespace stylecast::runtime

@@ -1,0 +1,20 @@
+#include "stylecast/model/parameters.hpp"
+
+#include "model_impl.hpp"
+
+namespace stylecast::model {
+
+std::map<std::string, Eigen::MatrixXf> export_parameters(const MotionModel& model) {
+  std::map<std::string, Eigen::MatrixXf> out;
+  for (const auto& [name, tensor] : model.impl().named_parameters()) {
+    torch::Tensor t = tensor.detach().to(torch::kFloat32).contiguous();
+    const long rows = t.dim() >= 1 ? t.size(0) : 1;
+    const long cols = t.dim() == 2 ? t.size(1) : 1;
+    // torch is row-major: map as row-major, copy into Eigen's column-major matrix.
+    out[name] = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        t.data_ptr<float>(), rows, cols);
+  }
+  return out;
+}
+
+}  // namespace stylecast::model

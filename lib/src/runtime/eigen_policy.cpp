@@ -1,0 +1,414 @@
+// The trained network in plain Eigen (see eigen_policy.hpp). Layout: one column per subject,
+// so a batch step is a matrix-matrix product. Mirrors lib/src/model/motion_model.cpp:
+// features = [(pose - mean) / std ; velocity / velocity_std], torch's GRU gate order (r, z, n).
+// Matrix products go to BLAS (see lib/CMakeLists.txt); only this file does float GEMMs.
+#define EIGEN_USE_BLAS
+#include "stylecast/runtime/eigen_policy.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "stylecast/common/error.hpp"
+#include "stylecast/model/motion_model.hpp"
+#include "stylecast/model/parameters.hpp"
+
+namespace stylecast::runtime {
+namespace {
+
+using MatF = Eigen::MatrixXf;
+using VecF = Eigen::VectorXf;
+
+const MatF& param(const std::map<std::string, MatF>& p, const std::string& name) {
+  auto it = p.find(name);
+  if (it == p.end()) throw std::invalid_argument("eigen policy: the model has no parameter " + name);
+  return it->second;
+}
+
+struct Gru {
+  MatF w_ih, w_hh;
+  VecF b_ih, b_hh;
+  int hidden = 0;
+
+  Gru() = default;
+  Gru(const std::map<std::string, MatF>& p, const std::string& prefix, const std::string& suffix)
+      : w_ih(param(p, prefix + "weight_ih" + suffix)),
+        w_hh(param(p, prefix + "weight_hh" + suffix)),
+        b_ih(param(p, prefix + "bias_ih" + suffix)),
+        b_hh(param(p, prefix + "bias_hh" + suffix)),
+        hidden(static_cast<int>(w_hh.cols())) {}
+
+  /// h <- GRU(x, h) for every column. gi, gh: scratch.
+  template <typename X>
+  void step(const X& x, MatF& h, MatF& gi, MatF& gh) const {
+    gi.noalias() = w_ih * x;
+    gi.colwise() += b_ih;
+    gates(gi, h, gh);
+  }
+
+  /// h <- GRU given the input projection gi = W_ih x + b_ih (3H x B).
+  void gates(const MatF& gi, MatF& h, MatF& gh) const {
+    const int H = hidden;
+    gh.noalias() = w_hh * h;
+    gh.colwise() += b_hh;
+    const Eigen::ArrayXXf r = (gi.topRows(H) + gh.topRows(H)).array().logistic();
+    const Eigen::ArrayXXf z = (gi.middleRows(H, H) + gh.middleRows(H, H)).array().logistic();
+    const Eigen::ArrayXXf n = (gi.bottomRows(H).array() + r * gh.bottomRows(H).array()).tanh();
+    h.array() = (1.0f - z) * n + z * h.array();
+  }
+};
+
+class EigenState final : public PredictorState {
+ public:
+  long frames_observed() const override { return count; }
+  PoseSequence recent;  // last `history` frames, world frame
+  long count = 0;
+  // Non-canonicalising models: the encoder state, and the input features of observed frames
+  // not yet stepped into it (stepped for all subjects at once at the next rollout).
+  mutable VecF h;
+  mutable std::vector<VecF> pending;
+  // Canonicalising models: W_ih times the frame-invariant features (every dimension but the
+  // translation joint's position and rotation) of each frame in `recent`, computed once per
+  // frame: 3H x 2 history, pose part in slot g % history, velocity part in history + slot.
+  mutable MatF projection;
+  mutable long projected = 0;  // frames (by count) whose projection is computed
+};
+
+class EigenPredictor final : public Predictor {
+ public:
+  EigenPredictor(const model::MotionModel& m, std::string id, int threads)
+      : info_(m.info()), id_(std::move(id)), threads_(std::max(1, threads)) {
+    const auto p = model::export_parameters(m);
+    encoder_ = Gru(p, "policy.encoder.", "_l0");
+    decoder_ = Gru(p, "policy.decoder.", "");
+    head_w_ = param(p, "policy.head.weight");
+    head_b_ = param(p, "policy.head.bias");
+    behavior_ = Gru(p, "behavior.gru.", "_l0");
+    behavior_head_w_ = param(p, "behavior.head.weight");
+    behavior_head_b_ = param(p, "behavior.head.bias");
+    const auto& n = info_.normalisation;
+    dims_ = n.dims;
+    D_ = static_cast<int>(dims_.size());
+    mean_ = n.mean;
+    std_ = n.std;
+    vstd_ = n.velocity_std;
+    // Canonicalisation moves the translation joint's position and rotation only.
+    const int tj = info_.skeleton.translation_joint;
+    for (int d = 0; d < D_; ++d) {
+      const int k = dims_[d];
+      const bool moves = k < 3 || (k >= kinematics::rotation_index(tj) && k < kinematics::rotation_index(tj) + 3);
+      (moves ? variant_ : invariant_).push_back(d);
+    }
+    const int V = static_cast<int>(variant_.size()), I = static_cast<int>(invariant_.size());
+    const int G = static_cast<int>(encoder_.w_ih.rows());
+    w_var_.resize(G, 2 * V);
+    w_inv_pose_.resize(G, I);
+    w_inv_vel_.resize(G, I);
+    for (int j = 0; j < V; ++j) {
+      w_var_.col(j) = encoder_.w_ih.col(variant_[j]);
+      w_var_.col(V + j) = encoder_.w_ih.col(D_ + variant_[j]);
+    }
+    for (int j = 0; j < I; ++j) {
+      w_inv_pose_.col(j) = encoder_.w_ih.col(invariant_[j]);
+      w_inv_vel_.col(j) = encoder_.w_ih.col(D_ + invariant_[j]);
+    }
+  }
+
+  const kinematics::Skeleton& skeleton() const override { return info_.skeleton; }
+  void check_skeleton(const kinematics::Skeleton& s, const std::string& source) const override {
+    if (model::skeleton_signature(s) == model::skeleton_signature(info_.skeleton)) return;
+    const auto& mine = info_.skeleton;
+    throw InputError(source, "skeleton does not match the model " + id_ + " (" + std::to_string(s.joint_count()) +
+                                 " joints" + (s.joint_count() > 0 ? ", root " + s.joint_names[0] : std::string()) +
+                                 " vs the model's " + std::to_string(mine.joint_count()) + " joints, root " +
+                                 mine.joint_names[0] + ")");
+  }
+  double frame_time_s() const override { return info_.frame_time_s; }
+  int window() const override { return info_.config.window; }
+  int latent() const override { return info_.config.latent; }
+  int history() const override { return info_.config.history; }
+  int demo_length() const override { return info_.config.demo_length; }
+  int demo_min() const override { return info_.config.demo_min; }
+  std::string model_id() const override { return id_; }
+  std::string backend() const override {
+    return std::string("eigen + BLAS, batched") + (threads_ > 1 ? ", " + std::to_string(threads_) + " BLAS threads" : "");
+  }
+
+  std::unique_ptr<PredictorState> new_state() const override {
+    auto s = std::make_unique<EigenState>();
+    s->recent.resize(0, info_.pose_dim());
+    if (!info_.config.canonicalise) s->h = VecF::Zero(info_.config.hidden);
+    return s;
+  }
+
+  void observe(PredictorState& state_in, const Eigen::Ref<const Eigen::VectorXd>& pose) const override {
+    auto& s = static_cast<EigenState&>(state_in);
+    if (pose.size() != info_.pose_dim())
+      throw std::invalid_argument("observe: pose has " + std::to_string(pose.size()) + " values, the model needs " +
+                                  std::to_string(info_.pose_dim()));
+    if (!pose.allFinite()) throw std::invalid_argument("observe: pose is not finite");
+    const Eigen::Index n = s.recent.rows();
+    if (!info_.config.canonicalise) {
+      const VecF cur = modelled(pose);
+      const VecF prev = n > 0 ? modelled(s.recent.row(n - 1).transpose()) : cur;
+      VecF x(2 * D_);
+      x.head(D_) = (cur - mean_).cwiseQuotient(std_);
+      x.tail(D_) = (cur - prev).cwiseQuotient(vstd_);
+      s.pending.push_back(std::move(x));
+      if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
+    }
+    if (n < info_.config.history) {
+      s.recent.conservativeResize(n + 1, Eigen::NoChange);
+    } else {
+      PoseSequence shifted = s.recent.bottomRows(n - 1);
+      s.recent.topRows(n - 1) = shifted;
+    }
+    s.recent.row(s.recent.rows() - 1) = pose.transpose();
+    ++s.count;
+  }
+
+  Eigen::VectorXf encode_behavior(const PoseSequence& demo_in) const override {
+    if (demo_in.cols() != info_.pose_dim() || demo_in.rows() < 2 || !demo_in.allFinite())
+      throw std::invalid_argument("encode_behavior: needs >= 2 finite frames of " + std::to_string(info_.pose_dim()) +
+                                  " values");
+    const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info_.config.demo_length);
+    PoseSequence demo = demo_in.topRows(L);
+    if (info_.config.canonicalise)
+      demo = kinematics::canonicalise(info_.skeleton, demo, kinematics::canonical_frame(info_.skeleton, demo.row(0)));
+    const MatF M = modelled_rows(demo);  // D x L
+    MatF h = MatF::Zero(behavior_.hidden, 1), gi, gh;
+    VecF x(2 * D_);
+    for (Eigen::Index t = 0; t < L; ++t) {
+      x.head(D_) = (M.col(t) - mean_).cwiseQuotient(std_);
+      x.tail(D_) = t > 0 ? VecF((M.col(t) - M.col(t - 1)).cwiseQuotient(vstd_)) : VecF::Zero(D_);
+      behavior_.step(x, h, gi, gh);
+    }
+    const VecF stats = behavior_head_w_ * h.col(0) + behavior_head_b_;
+    return stats.head(info_.config.latent);
+  }
+
+  PoseSequence rollout(const PredictorState& state, const Eigen::VectorXf& b, int frames) const override {
+    std::vector<PoseSequence> out;
+    rollout_batch({&state}, {&b}, frames, out);
+    return std::move(out[0]);
+  }
+
+  void rollout_batch(const std::vector<const PredictorState*>& states, const std::vector<const Eigen::VectorXf*>& styles,
+                     int frames, std::vector<PoseSequence>& out) const override {
+    const std::size_t B = states.size();
+    if (styles.size() != B) throw std::invalid_argument("rollout_batch: one style per state");
+    for (std::size_t i = 0; i < B; ++i) {
+      if (states[i]->frames_observed() < 1) throw std::invalid_argument("rollout: the state has observed no frame");
+      if (styles[i]->size() != info_.config.latent) throw std::invalid_argument("rollout: b has the wrong size");
+    }
+    if (frames < 0) throw std::invalid_argument("rollout: negative frame count");
+    out.assign(B, PoseSequence());
+    // One batch: BLAS parallelises the large products itself (set_inference_threads); our own
+    // threads calling an OpenMP BLAS concurrently oversubscribe the cores.
+    run_chunk(states, styles, frames, out, 0, B);
+  }
+
+ private:
+  VecF modelled(const Eigen::Ref<const Eigen::VectorXd>& pose) const {
+    VecF v(D_);
+    for (int i = 0; i < D_; ++i) v[i] = static_cast<float>(pose[dims_[i]]);
+    return v;
+  }
+  MatF modelled_rows(const PoseSequence& poses) const {  // D x T
+    MatF m(D_, poses.rows());
+    for (Eigen::Index t = 0; t < poses.rows(); ++t)
+      for (int i = 0; i < D_; ++i) m(i, t) = static_cast<float>(poses(t, dims_[i]));
+    return m;
+  }
+
+  void features_into(const MatF& pose, const MatF& velocity, MatF& x) const {  // pose, velocity: D x B
+    x.topRows(D_) = (pose.array().colwise() - mean_.array()).colwise() / std_.array();
+    x.middleRows(D_, D_) = velocity.array().colwise() / vstd_.array();
+  }
+
+  /// Steps the pending frames of the states into their encoder states, all states at once.
+  void flush_pending(const std::vector<const EigenState*>& states) const {
+    std::size_t steps = 0;
+    for (const auto* s : states) steps = std::max(steps, s->pending.size());
+    if (steps == 0) return;
+    const int B = static_cast<int>(states.size()), H = encoder_.hidden;
+    MatF x = MatF::Zero(2 * D_, B), h(H, B), gi, gh;
+    for (int i = 0; i < B; ++i) h.col(i) = states[i]->h;
+    for (std::size_t t = 0; t < steps; ++t) {
+      for (int i = 0; i < B; ++i)
+        if (t < states[i]->pending.size()) x.col(i) = states[i]->pending[t];
+      const MatF before = h;
+      encoder_.step(x, h, gi, gh);
+      for (int i = 0; i < B; ++i)
+        if (t >= states[i]->pending.size()) h.col(i) = before.col(i);
+    }
+    for (int i = 0; i < B; ++i) {
+      states[i]->h = h.col(i);
+      states[i]->pending.clear();
+    }
+  }
+
+  /// Computes the invariant projections of the frames of `recent` not projected yet.
+  void project_frames(const std::vector<const EigenState*>& states) const {
+    const int hist = info_.config.history, G = static_cast<int>(encoder_.w_ih.rows());
+    const int I = static_cast<int>(invariant_.size());
+    std::vector<std::pair<const EigenState*, long>> todo;  // (state, global frame number)
+    for (const auto* s : states) {
+      const long first = s->count - s->recent.rows();
+      for (long g = std::max(s->projected, first); g < s->count; ++g) todo.emplace_back(s, g);
+    }
+    if (todo.empty()) return;
+    const int n = static_cast<int>(todo.size());
+    MatF xp(I, n), xv(I, n);
+    for (int c = 0; c < n; ++c) {
+      const auto* s = todo[c].first;
+      const long g = todo[c].second, first = s->count - s->recent.rows();
+      const Eigen::Index r = g - first;
+      for (int j = 0; j < I; ++j) {
+        const int d = invariant_[j];
+        const float p = static_cast<float>(s->recent(r, dims_[d]));
+        xp(j, c) = (p - mean_[d]) / std_[d];
+        xv(j, c) = r > 0 ? (p - static_cast<float>(s->recent(r - 1, dims_[d]))) / vstd_[d] : 0.0f;
+      }
+    }
+    const MatF pp = w_inv_pose_ * xp, pv = w_inv_vel_ * xv;
+    for (int c = 0; c < n; ++c) {
+      const auto* s = todo[c].first;
+      if (s->projection.cols() != 2 * hist) s->projection = MatF::Zero(G, 2 * hist);
+      const long slot = todo[c].second % hist;
+      s->projection.col(slot) = pp.col(c);
+      s->projection.col(hist + slot) = pv.col(c);
+    }
+    for (const auto* s : states) s->projected = s->count;
+  }
+
+  void run_chunk(const std::vector<const PredictorState*>& states, const std::vector<const Eigen::VectorXf*>& styles,
+                 int frames, std::vector<PoseSequence>& out, std::size_t lo, std::size_t hi) const {
+    const int B = static_cast<int>(hi - lo);
+    if (B <= 0) return;
+    const auto& cfg = info_.config;
+    const int H = cfg.hidden, Z = cfg.latent, m = cfg.window;
+    const bool canonical = cfg.canonicalise;
+    {
+      std::vector<const EigenState*> batch;
+      for (std::size_t i = lo; i < hi; ++i) batch.push_back(static_cast<const EigenState*>(states[i]));
+      if (canonical) project_frames(batch);
+      else flush_pending(batch);
+    }
+    // Per subject: history (canonicalised), its base pose (held dims), frame.
+    std::vector<PoseSequence> hist(B);
+    std::vector<kinematics::CanonicalFrame> frame(B);
+    std::vector<MatF> M(B);  // D x T
+    int T_max = 0;
+    for (int i = 0; i < B; ++i) {
+      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
+      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), cfg.history);
+      hist[i] = s.recent.bottomRows(T);
+      if (canonical) {
+        frame[i] = kinematics::canonical_frame(info_.skeleton, hist[i].row(T - 1));
+        hist[i] = kinematics::canonicalise(info_.skeleton, hist[i], frame[i]);
+      }
+      // Only the encoder (canonical) needs every frame; otherwise the last two.
+      M[i] = modelled_rows(canonical ? hist[i] : PoseSequence(hist[i].bottomRows(std::min<Eigen::Index>(T, 2))));
+      T_max = std::max<int>(T_max, static_cast<int>(T));
+    }
+    MatF h(H, B), gi, gh, x(2 * D_ + Z, B);
+    MatF pose(D_, B), velocity(D_, B);
+    for (int i = 0; i < B; ++i) {
+      const MatF& Mi = M[i];
+      const Eigen::Index T = Mi.cols();
+      pose.col(i) = Mi.col(T - 1);
+      velocity.col(i) = T > 1 ? VecF(Mi.col(T - 1) - Mi.col(T - 2)) : VecF::Zero(D_);
+      x.col(i).tail(Z) = *styles[lo + i];
+    }
+    if (canonical) {
+      // Encoder from zero over each subject's history, aligned at the end; a shorter history
+      // starts later (its state stays zero until its first frame).
+      h.setZero();
+      const int V = static_cast<int>(variant_.size()), hist = cfg.history;
+      MatF xvar(2 * V, B);
+      for (int t = 0; t < T_max; ++t) {
+        for (int i = 0; i < B; ++i) {
+          const int T = static_cast<int>(M[i].cols()), k = t - (T_max - T);
+          if (k < 0) {
+            xvar.col(i).setZero();
+            continue;
+          }
+          for (int j = 0; j < V; ++j) {
+            const int d = variant_[j];
+            xvar(j, i) = (M[i](d, k) - mean_[d]) / std_[d];
+            xvar(V + j, i) = k > 0 ? (M[i](d, k) - M[i](d, k - 1)) / vstd_[d] : 0.0f;
+          }
+        }
+        gi.noalias() = w_var_ * xvar;
+        for (int i = 0; i < B; ++i) {
+          const auto& s = static_cast<const EigenState&>(*states[lo + i]);
+          const int T = static_cast<int>(M[i].cols()), k = t - (T_max - T);
+          if (k < 0) continue;
+          const long slot = (s.count - T + k) % hist;
+          gi.col(i) += s.projection.col(slot) + encoder_.b_ih;
+          if (k > 0) gi.col(i) += s.projection.col(hist + slot);
+        }
+        encoder_.gates(gi, h, gh);
+        for (int i = 0; i < B; ++i)
+          if (t < T_max - static_cast<int>(M[i].cols())) h.col(i).setZero();
+      }
+    } else {
+      for (int i = 0; i < B; ++i) h.col(i) = static_cast<const EigenState&>(*states[lo + i]).h;
+    }
+    std::vector<MatF> generated;  // frames of D x B
+    generated.reserve(frames);
+    MatF hd, head_out(D_, B), xe(2 * D_, B);
+    for (int done = 0; done < frames; done += m) {
+      hd = h;
+      const MatF window_start = pose;
+      for (int k = 0; k < m; ++k) {
+        features_into(pose, velocity, x);
+        decoder_.step(x, hd, gi, gh);
+        head_out.noalias() = head_w_ * hd;
+        head_out.colwise() += head_b_;
+        velocity = head_out.array().colwise() * vstd_.array();
+        pose += velocity;
+        generated.push_back(pose);
+      }
+      if (done + m < frames) {  // feed the window back into the encoder
+        for (int k = 0; k < m; ++k) {
+          const MatF& cur = generated[done + k];
+          const MatF& prev = k > 0 ? generated[done + k - 1] : window_start;
+          xe.topRows(D_) = (cur.array().colwise() - mean_.array()).colwise() / std_.array();
+          xe.bottomRows(D_) = (cur - prev).array().colwise() / vstd_.array();
+          encoder_.step(xe, h, gi, gh);
+        }
+      }
+    }
+    for (int i = 0; i < B; ++i) {
+      const Eigen::Index T = hist[i].rows();
+      PoseSequence o(frames, info_.pose_dim());
+      for (int f = 0; f < frames; ++f) {
+        o.row(f) = hist[i].row(T - 1);
+        for (int d = 0; d < D_; ++d) o(f, dims_[d]) = generated[f](d, i);
+      }
+      if (canonical) o = kinematics::decanonicalise(info_.skeleton, o, frame[i]);
+      out[lo + i] = std::move(o);
+    }
+  }
+
+  model::ModelInfo info_;
+  std::string id_;
+  int threads_;
+  Gru encoder_, decoder_, behavior_;
+  MatF head_w_, behavior_head_w_;
+  VecF head_b_, behavior_head_b_;
+  std::vector<int> dims_;
+  int D_ = 0;
+  VecF mean_, std_, vstd_;
+  std::vector<int> variant_, invariant_;  // modelled dims moved / not moved by canonicalisation
+  MatF w_var_, w_inv_pose_, w_inv_vel_;   // columns of the encoder's W_ih for them
+};
+
+}  // namespace
+
+std::unique_ptr<Predictor> make_eigen_predictor(const model::MotionModel& model, std::string model_id, int threads) {
+  return std::make_unique<EigenPredictor>(model, std::move(model_id), threads);
+}
+
+}  // namespace stylecast::runtime

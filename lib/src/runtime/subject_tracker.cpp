@@ -1,0 +1,511 @@
+#include "stylecast/runtime/subject_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "stylecast/common/error.hpp"
+#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/kinematics/rotation.hpp"
+#include "stylecast/transport/time.hpp"
+
+namespace stylecast::runtime {
+namespace {
+
+std::string request_key(const msgs::Header& h) { return h.publisher_id() + "#" + std::to_string(h.sequence()); }
+
+std::string hex_id(std::uint64_t id) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(id));
+  return buf;
+}
+
+std::string reason_key(msgs::RejectReason reason) {
+  std::string name = msgs::RejectReason_Name(reason);
+  const std::string prefix = "REJECT_REASON_";
+  if (name.rfind(prefix, 0) == 0) name = name.substr(prefix.size());
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return name;
+}
+
+void fill_reasons(const std::map<msgs::RejectReason, ReasonCount>& counts,
+                  google::protobuf::RepeatedPtrField<msgs::RejectCount>* out) {
+  for (const auto& [reason, c] : counts) {
+    auto* r = out->Add();
+    r->set_reason(reason);
+    r->set_count(c.count);
+    r->set_last_message(c.last_message);
+  }
+}
+
+}  // namespace
+
+Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t) {
+  Eigen::VectorXd out = from;
+  out.head<3>() = (1 - t) * from.head<3>() + t * to.head<3>();
+  for (Eigen::Index i = 3; i + 3 <= from.size(); i += 3) {
+    const Eigen::Quaterniond a = kinematics::expmap_to_quaternion(from.segment<3>(i));
+    const Eigen::Quaterniond b = kinematics::expmap_to_quaternion(to.segment<3>(i));
+    out.segment<3>(i) = kinematics::quaternion_to_expmap(a.slerp(t, b));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+
+msgs::StyleState StyleInUse::to_msg() const {
+  msgs::StyleState s;
+  s.set_source(source);
+  s.set_name(name);
+  s.set_request_publisher_id(request_publisher_id);
+  s.set_request_sequence(request_sequence);
+  return s;
+}
+
+void LatencyWindow::add(std::chrono::nanoseconds latency, Clock::time_point when) {
+  samples_.emplace_back(when, latency);
+  while (samples_.size() > kCapacity) samples_.pop_front();
+}
+
+msgs::LatencyStats LatencyWindow::to_msg(Clock::time_point now, std::chrono::seconds span) const {
+  msgs::LatencyStats out;
+  std::vector<std::int64_t> v;
+  for (const auto& [when, latency] : samples_)
+    if (now - when <= span) v.push_back(latency.count());
+  out.set_sample_count(v.size());
+  if (v.empty()) return out;
+  std::sort(v.begin(), v.end());
+  auto pct = [&](double p) {
+    const auto i = static_cast<std::size_t>(std::ceil(p * static_cast<double>(v.size()))) - 1;
+    return std::chrono::nanoseconds(v[std::min(i, v.size() - 1)]);
+  };
+  *out.mutable_window() = transport::to_duration(span);
+  *out.mutable_p50() = transport::to_duration(pct(0.50));
+  *out.mutable_p90() = transport::to_duration(pct(0.90));
+  *out.mutable_p99() = transport::to_duration(pct(0.99));
+  *out.mutable_max() = transport::to_duration(std::chrono::nanoseconds(v.back()));
+  return out;
+}
+
+msgs::SubjectStatus SubjectState::to_msg(Clock::time_point now) const {
+  msgs::SubjectStatus s;
+  s.set_subject_id(id);
+  s.set_frames_in(frames_in);
+  s.set_windows_out(windows_out);
+  fill_reasons(rejected, s.mutable_rejected());
+  *s.mutable_current_style() = style.to_msg();
+  *s.mutable_compute_latency() = latency.to_msg(now);
+  s.set_gaps_bridged(gaps_bridged);
+  s.set_frames_bridged(frames_bridged);
+  s.set_history_resets(history_resets);
+  s.set_windows_skipped(windows_skipped);
+  s.set_first_frame_index(first_frame_index);
+  s.set_last_frame_index(reported_last_index);
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------
+
+SubjectTracker::SubjectTracker(const Predictor& predictor, TrackerOptions options, const StyleLibrary* library)
+    : predictor_(predictor), options_(options), library_(library) {
+  const int m = options_.window > 0 ? options_.window : predictor_.window();
+  stride_ = options_.stride > 0 ? options_.stride : m;
+  horizon_ = std::max(m, options_.horizon);
+  keep_frames_ = static_cast<std::size_t>(std::max(predictor_.history(), predictor_.demo_length()));
+  if (options_.max_bridge_frames < 0) throw std::invalid_argument("max_bridge_frames must be >= 0");
+  if (options_.history_style_refresh < 1) throw std::invalid_argument("history_style_refresh must be >= 1");
+}
+
+SubjectState& SubjectTracker::subject(const std::string& id, Clock::time_point now) {
+  auto it = subjects_.find(id);
+  if (it != subjects_.end()) return it->second;
+  SubjectState& s = subjects_[id];
+  s.id = id;
+  s.last_activity = now;
+  s.policy = predictor_.new_state();
+  s.style_phase = data::fnv1a64(id) % static_cast<std::uint64_t>(options_.history_style_refresh);
+  notice(s, "subject_new", "new subject " + id);
+  return s;
+}
+
+const SubjectState* SubjectTracker::find(const std::string& subject) const {
+  auto it = subjects_.find(subject);
+  return it == subjects_.end() ? nullptr : &it->second;
+}
+
+void SubjectTracker::notice(const SubjectState& s, const std::string& key, const std::string& text,
+                            Notice::Level level) {
+  notices_.push_back(Notice{level, s.id, key, text});
+}
+
+void SubjectTracker::reject(SubjectState& s, msgs::RejectReason reason, const std::string& text) {
+  ReasonCount& c = s.rejected[reason];
+  ++c.count;
+  c.last_message = text;
+  notice(s, reason_key(reason), "rejected (" + reason_key(reason) + "): " + text, Notice::Level::kWarning);
+}
+
+std::vector<Notice> SubjectTracker::take_notices() {
+  std::vector<Notice> out;
+  out.swap(notices_);
+  return out;
+}
+
+void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
+  const bool had = s.last_frame_index.has_value();
+  s.recent.clear();
+  s.policy = predictor_.new_state();
+  s.last_frame_index.reset();
+  s.frames_since_window = 0;
+  s.windows_due = 0;
+  s.frames_since_style_encode = 0;
+  if (s.style.source == msgs::STYLE_SOURCE_HISTORY) s.style.b.resize(0);
+  s.style_epoch = -1;
+  if (had) {
+    ++s.history_resets;
+    notice(s, "history_reset", "history reset: " + why, Notice::Level::kWarning);
+  }
+}
+
+void SubjectTracker::on_envelope(const transport::Envelope& envelope, Clock::time_point now) {
+  if (const auto* p = std::get_if<msgs::PoseFrame>(&envelope.message)) return on_pose(*p, now);
+  if (const auto* k = std::get_if<msgs::Skeleton>(&envelope.message)) return on_skeleton(*k, now);
+  if (const auto* d = std::get_if<msgs::StyleDemo>(&envelope.message)) return on_style(*d, now);
+}
+
+void SubjectTracker::on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now) {
+  const msgs::RejectReason reason = transport::to_reject_reason(failure.error);
+  const auto topic = transport::parse_topic(failure.topic);
+  if (topic && transport::is_subject_topic(topic->kind)) {
+    reject(subject(topic->name, now), reason, failure.message);
+    return;
+  }
+  ReasonCount& c = unattributed_[reason];
+  ++c.count;
+  c.last_message = failure.message;
+  notices_.push_back(Notice{Notice::Level::kWarning, "", reason_key(reason), "rejected: " + failure.message});
+}
+
+void SubjectTracker::on_skeleton(const msgs::Skeleton& msg, Clock::time_point now) {
+  SubjectState& s = subject(msg.header().subject_id(), now);
+  if (!s.seen_pose) s.last_activity = now;
+  const std::string key = request_key(msg.header());
+  if (s.skeleton && msg.header().publisher_id() == s.skeleton_publisher &&
+      msg.header().sequence() == s.skeleton_sequence && msg.stable_id() == s.layout.skeleton_id)
+    return;  // latched re-send
+  if (key == s.rejected_skeleton_key && msg.stable_id() == s.rejected_skeleton_id) return;
+  const std::string source = "skeleton/" + s.id;
+  auto skeleton = transport::skeleton_from_msg(msg);
+  if (!skeleton) {
+    reject(s, transport::to_reject_reason(skeleton.error().error), skeleton.error().message);
+    return;
+  }
+  std::string problem;
+  try {
+    predictor_.check_skeleton(*skeleton, source);
+    const double ft = msg.frame_time_s(), mft = predictor_.frame_time_s();
+    if (std::abs(ft - mft) > 0.02 * mft)
+      problem = source + ": frame time " + std::to_string(ft) + " s, the model runs at " + std::to_string(mft) + " s";
+  } catch (const InputError& e) {
+    problem = e.what();
+  }
+  if (!problem.empty()) {
+    s.rejected_skeleton_id = msg.stable_id();
+    s.rejected_skeleton_key = key;
+    reject(s, msgs::REJECT_REASON_SKELETON_MISMATCH, problem);
+    std::deque<msgs::PoseFrame> pending;
+    pending.swap(s.pending_poses);
+    for (const auto& p : pending) on_pose(p, now);
+    return;
+  }
+  const bool changed = !s.skeleton || s.layout.skeleton_id != msg.stable_id();
+  s.skeleton_publisher = msg.header().publisher_id();
+  s.skeleton_sequence = msg.header().sequence();
+  if (changed) {
+    if (s.skeleton) reset_history(s, "new skeleton " + hex_id(msg.stable_id()));
+    s.layout = transport::PoseLayout::of(*skeleton);
+    s.skeleton = std::move(*skeleton);
+    s.rejected_skeleton_id = 0;
+    s.rejected_skeleton_key.clear();
+    notice(s, "skeleton", "skeleton " + hex_id(s.layout.skeleton_id) + " accepted (" +
+                              std::to_string(s.layout.joint_count) + " joints)");
+  }
+  if (!s.pending_poses.empty()) {
+    std::deque<msgs::PoseFrame> pending;
+    pending.swap(s.pending_poses);
+    for (const auto& p : pending) on_pose(p, now);
+  }
+  if (s.pending_demo) {
+    msgs::StyleDemo pending = std::move(*s.pending_demo);
+    s.pending_demo.reset();
+    apply_style(s, pending);
+  }
+}
+
+void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) {
+  SubjectState& s = subject(msg.header().subject_id(), now);
+  s.last_activity = now;
+  s.seen_pose = true;
+  const std::string where = "pose/" + s.id + " frame " + std::to_string(msg.frame_index());
+  if (!s.skeleton && s.rejected_skeleton_id == 0) {  // the first skeleton is on its way
+    s.pending_poses.push_back(msg);
+    if (s.pending_poses.size() <= options_.pending_frames) return;
+    const msgs::PoseFrame oldest = std::move(s.pending_poses.front());
+    s.pending_poses.pop_front();
+    reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
+           "pose/" + s.id + " frame " + std::to_string(oldest.frame_index()) + ": skeleton " +
+               hex_id(oldest.skeleton_id()) + " unknown (no skeleton/" + s.id + " accepted yet)");
+    return;
+  }
+  if (!s.skeleton || s.layout.skeleton_id != msg.skeleton_id()) {
+    if (s.rejected_skeleton_id != 0 && msg.skeleton_id() == s.rejected_skeleton_id)
+      reject(s, msgs::REJECT_REASON_SKELETON_MISMATCH, where + ": skeleton " + hex_id(msg.skeleton_id()) +
+                                                           " does not match the model");
+    else
+      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
+             where + ": skeleton " + hex_id(msg.skeleton_id()) +
+                 (s.skeleton ? " is not the subject's skeleton " + hex_id(s.layout.skeleton_id)
+                             : " unknown (no skeleton/" + s.id + " accepted yet)"));
+    return;
+  }
+  auto pose = transport::pose_from_msg(s.layout, msg);
+  if (!pose) {
+    reject(s, transport::to_reject_reason(pose.error().error), where + ": " + pose.error().message);
+    return;
+  }
+  const std::uint64_t index = msg.frame_index();
+  const std::uint64_t seq = msg.header().sequence();
+  if (s.last_frame_index) {
+    const std::uint64_t last = *s.last_frame_index;
+    if (index == last) {
+      reject(s, msgs::REJECT_REASON_DUPLICATE, where + ": frame index already accepted");
+      return;
+    }
+    if (index < last) {
+      const bool restarted = (seq == 1 && s.last_sequence > 1) ||
+                             last - index > static_cast<std::uint64_t>(options_.restart_frames);
+      if (!restarted) {
+        reject(s, msgs::REJECT_REASON_OUT_OF_ORDER,
+               where + ": arrived after frame " + std::to_string(last) + " (dropped)");
+        return;
+      }
+      reset_history(s, "stream restarted (frame " + std::to_string(index) + " after " + std::to_string(last) + ")");
+    } else if (index - last > 1) {
+      const std::uint64_t missing = index - last - 1;
+      if (missing <= static_cast<std::uint64_t>(options_.max_bridge_frames) && !s.recent.empty()) {
+        const Eigen::VectorXd from = s.recent.back();
+        for (std::uint64_t k = 1; k <= missing; ++k)
+          accept_pose(s, interpolate_pose(from, *pose, static_cast<double>(k) / static_cast<double>(missing + 1)));
+        ++s.gaps_bridged;
+        s.frames_bridged += missing;
+        notice(s, "gap_bridged", where + ": gap of " + std::to_string(missing) + " frame(s) bridged");
+      } else {
+        reset_history(s, where + ": gap of " + std::to_string(missing) + " frames (longer than " +
+                             std::to_string(options_.max_bridge_frames) + ")");
+      }
+    }
+  }
+  if (!s.last_frame_index && s.first_frame_index == 0) s.first_frame_index = index;
+  s.last_frame_index = index;
+  s.reported_last_index = index;
+  s.last_sequence = seq;
+  s.last_publisher = msg.header().publisher_id();
+  s.last_capture_time = msg.header().capture_time();
+  s.last_receive = now;
+  ++s.frames_in;
+  accept_pose(s, *pose);
+}
+
+void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
+  predictor_.observe(*s.policy, pose);
+  s.recent.push_back(pose);
+  while (s.recent.size() > keep_frames_) s.recent.pop_front();
+  ++s.frames_since_style_encode;
+  if (++s.frames_since_window >= stride_) {
+    s.frames_since_window = 0;
+    ++s.windows_due;
+  }
+}
+
+void SubjectTracker::on_style(const msgs::StyleDemo& msg, Clock::time_point now) {
+  SubjectState& s = subject(msg.header().subject_id(), now);
+  if (!s.seen_pose) s.last_activity = now;
+  const std::string key = request_key(msg.header());
+  if (key == s.style_request_key) return;  // latched re-send of the request acted on
+  if (msg.has_demonstration() && !s.skeleton) {
+    s.pending_demo = msg;
+    return;
+  }
+  apply_style(s, msg);
+}
+
+void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
+  s.style_request_key = request_key(msg.header());
+  const std::string where = "style/" + s.id + " (" + s.style_request_key + ")";
+  StyleInUse next;
+  next.request_publisher_id = msg.header().publisher_id();
+  next.request_sequence = msg.header().sequence();
+  if (msg.has_clear()) {
+    next = StyleInUse{};
+  } else if (msg.has_demonstration()) {
+    const auto& clip = msg.demonstration();
+    if (clip.skeleton_id() != s.layout.skeleton_id) {
+      reject(s, msgs::REJECT_REASON_DEMO_SKELETON, where + ": demonstration of skeleton " + hex_id(clip.skeleton_id()) +
+                                                       ", the subject's is " + hex_id(s.layout.skeleton_id));
+      return;
+    }
+    auto poses = transport::clip_from_msg(s.layout, clip);
+    if (!poses) {
+      reject(s, transport::to_reject_reason(poses.error().error), where + ": " + poses.error().message);
+      return;
+    }
+    if (poses->rows() < predictor_.demo_min()) {
+      reject(s, msgs::REJECT_REASON_DEMO_TOO_SHORT, where + ": demonstration has " + std::to_string(poses->rows()) +
+                                                        " frames, the model needs at least " +
+                                                        std::to_string(predictor_.demo_min()));
+      return;
+    }
+    try {
+      next.b = predictor_.encode_behavior(*poses);
+    } catch (const std::exception& e) {
+      reject(s, msgs::REJECT_REASON_INCONSISTENT, where + ": " + e.what());
+      return;
+    }
+    next.source = msgs::STYLE_SOURCE_DEMONSTRATION;
+    next.name = msg.style_name();
+  } else {
+    const Eigen::VectorXf* b = library_ ? library_->find(msg.preset()) : nullptr;
+    if (!b) {
+      reject(s, msgs::REJECT_REASON_UNKNOWN_PRESET, where + ": no preset named '" + msg.preset() + "'" +
+                                                        (library_ && library_->size() ? "" : " (no --style-library)"));
+      return;
+    }
+    next.b = *b;
+    next.source = msgs::STYLE_SOURCE_PRESET;
+    next.name = msg.preset();
+  }
+  s.style = std::move(next);
+  s.frames_since_style_encode = 0;
+  notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) +
+                         (s.style.name.empty() ? "" : " '" + s.style.name + "'") + " (" + where + ")");
+}
+
+void SubjectTracker::refresh_history_style(SubjectState& s) {
+  if (s.style.source != msgs::STYLE_SOURCE_HISTORY) return;
+  const auto epoch = static_cast<std::int64_t>((*s.last_frame_index + s.style_phase) /
+                                               static_cast<std::uint64_t>(options_.history_style_refresh));
+  const bool stale = s.style.b.size() == 0 || epoch != s.style_epoch;
+  if (!stale) return;
+  s.style_epoch = epoch;
+  const std::size_t n = std::min<std::size_t>(s.recent.size(), static_cast<std::size_t>(predictor_.demo_length()));
+  if (n < 2) {
+    s.style.b = Eigen::VectorXf::Zero(predictor_.latent());
+    return;  // encoded again next window
+  }
+  PoseSequence clip(static_cast<Eigen::Index>(n), s.recent.back().size());
+  for (std::size_t i = 0; i < n; ++i) clip.row(static_cast<Eigen::Index>(i)) = s.recent[s.recent.size() - n + i].transpose();
+  s.style.b = predictor_.encode_behavior(clip);
+  s.frames_since_style_encode = 0;
+}
+
+std::vector<std::string> SubjectTracker::due_subjects() const {
+  std::vector<std::string> out;
+  for (const auto& [id, s] : subjects_)
+    if (s.windows_due > 0 && s.policy && s.policy->frames_observed() > 0) out.push_back(id);
+  return out;
+}
+
+std::vector<ComputedWindow> SubjectTracker::compute_due() {
+  std::vector<SubjectState*> batch;
+  std::vector<const PredictorState*> states;
+  std::vector<const Eigen::VectorXf*> styles;
+  for (auto& [id, s] : subjects_) {
+    if (s.windows_due <= 0 || !s.policy || s.policy->frames_observed() == 0) continue;
+    try {
+      refresh_history_style(s);
+    } catch (const std::exception& e) {
+      reject(s, msgs::REJECT_REASON_INCONSISTENT, "style from history: " + std::string(e.what()));
+      s.style.b = Eigen::VectorXf::Zero(predictor_.latent());
+    }
+    s.windows_skipped += static_cast<std::uint64_t>(s.windows_due - 1);
+    s.windows_due = 0;
+    batch.push_back(&s);
+    states.push_back(s.policy.get());
+    styles.push_back(&s.style.b);
+  }
+  std::vector<ComputedWindow> out;
+  if (batch.empty()) return out;
+  std::vector<PoseSequence> predicted;
+  try {
+    predictor_.rollout_batch(states, styles, horizon_, predicted);
+  } catch (const std::exception&) {
+    predicted.clear();  // one bad subject must not cost the others: go one by one
+  }
+  out.reserve(batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    SubjectState& s = *batch[i];
+    try {
+      PoseSequence poses = predicted.size() == batch.size() ? std::move(predicted[i])
+                                                            : predictor_.rollout(*s.policy, s.style.b, horizon_);
+      ComputedWindow w;
+      w.subject = s.id;
+      w.last_receive = s.last_receive;
+      const double ft = predictor_.frame_time_s();
+      w.window = transport::window_to_msg(*s.skeleton, poses, *s.last_frame_index + 1, ft);
+      w.window.mutable_header()->set_subject_id(s.id);
+      *w.window.mutable_header()->mutable_capture_time() = s.last_capture_time;
+      *w.window.mutable_first_frame_time() = transport::to_timestamp(
+          transport::to_system_time(s.last_capture_time) +
+          std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::duration<double>(ft)));
+      w.window.set_model_id(predictor_.model_id());
+      *w.window.mutable_style() = s.style.to_msg();
+      out.push_back(std::move(w));
+    } catch (const std::exception& e) {
+      reject(s, msgs::REJECT_REASON_INCONSISTENT, "prediction failed: " + std::string(e.what()));
+    }
+  }
+  return out;
+}
+
+void SubjectTracker::record_published(const std::string& subject, std::chrono::nanoseconds latency,
+                                      Clock::time_point now) {
+  auto it = subjects_.find(subject);
+  if (it == subjects_.end()) return;
+  ++it->second.windows_out;
+  it->second.latency.add(latency, now);
+  all_latency_.add(latency, now);
+}
+
+std::vector<std::string> SubjectTracker::expire(Clock::time_point now) {
+  std::vector<std::string> out;
+  for (auto it = subjects_.begin(); it != subjects_.end();) {
+    if (now - it->second.last_activity > options_.subject_timeout) {
+      out.push_back(it->first);
+      notice(it->second, "subject_dropped",
+             "subject " + it->first + " dropped: silent for more than " +
+                 std::to_string(options_.subject_timeout.count()) + " ms",
+             Notice::Level::kWarning);
+      dropped_.push_back(it->second.to_msg(now));
+      while (dropped_.size() > options_.dropped_kept) dropped_.pop_front();
+      ++subjects_dropped_;
+      it = subjects_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return out;
+}
+
+msgs::NodeStatus SubjectTracker::status(Clock::time_point now) const {
+  msgs::NodeStatus st;
+  for (const auto& [id, s] : subjects_) *st.add_subjects() = s.to_msg(now);
+  fill_reasons(unattributed_, st.mutable_unattributed_rejected());
+  for (const auto& d : dropped_) *st.add_dropped_subjects() = d;
+  st.set_subjects_dropped(subjects_dropped_);
+  st.set_model_id(predictor_.model_id());
+  *st.mutable_compute_latency() = all_latency_.to_msg(now);
+  return st;
+}
+
+}  // namespace stylecast::runtime

@@ -1,0 +1,206 @@
+#include "config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <set>
+
+#include "stylecast/common/error.hpp"
+
+namespace stylecast::node {
+namespace {
+
+constexpr const char* kDescription =
+    "stylecast-node: predicts the motion of every subject it hears, in a chosen style.\n"
+    "\n"
+    "Subscribes to pose/*, skeleton/* and style/* on every --sub endpoint (several publishers at\n"
+    "once) and publishes on --pub:\n"
+    "  prediction/<subject>  PredictedWindow every K frames: the next max(m, horizon) frames as joint\n"
+    "                        rotations and 3D joint positions (stream's world frame and units)\n"
+    "  status/<name>         NodeStatus every --status-period s: per subject frames in, windows out,\n"
+    "                        rejections by reason, gaps bridged, resets, style, latency\n"
+    "Style (style/<subject>): a demonstration clip is encoded once and conditions the windows from\n"
+    "then on; a preset is looked up in --style-library (BVH demos, encoded at start-up); clear returns\n"
+    "to the style inferred from the subject's own history. The defaults run against a local\n"
+    "stylecast-sim (tcp://127.0.0.1:5555).";
+
+constexpr const char* kFooter =
+    "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
+    "window, horizon, stride, subjects: [..], style-library, name, subject-timeout, max-bridge,\n"
+    "status-period, backend, threads, log-period, endpoint-file, max-message-bytes, quiet);\n"
+    "flags override it.\n"
+    "Bad input never stops the node: it is counted per subject and reason (status topic) and\n"
+    "logged on stderr (one line per subject and reason per --log-period).\n"
+    "Exit codes: 0 stopped by SIGINT/SIGTERM (after the window in flight and a last status);\n"
+    "1 model or style library missing/corrupt (the message names the file), transport failure;\n"
+    "2 bad command line or config.";
+
+template <typename T>
+void read(const YAML::Node& root, const std::string& key, T& out, std::set<std::string>& known) {  // NOLINT
+  std::string alt = key;
+  for (char& c : alt)
+    if (c == '-') c = '_';
+  known.insert(key);
+  known.insert(alt);
+  // Fresh nodes each time: assigning to a YAML::Node writes through to what it refers to.
+  if (const YAML::Node n = root[key]) {
+    out = n.as<T>();
+  } else if (const YAML::Node m = root[alt]) {
+    out = m.as<T>();
+  }
+}
+
+}  // namespace
+
+std::string default_model_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto candidate = exe.parent_path() / ".." / ".." / "models" / "bandai-locomotion";
+    if (std::filesystem::exists(candidate / "model.json", ec)) return candidate.lexically_normal().string();
+  }
+  return STYLECAST_DEFAULT_MODEL;
+}
+
+NodeConfig load_config_file(const std::string& path, NodeConfig c) {
+  YAML::Node loaded;
+  try {
+    loaded = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, "cannot open the config file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+  }
+  const YAML::Node& root = loaded;
+  if (!root.IsMap()) throw InputError(path, "expected a YAML mapping of options");
+  std::set<std::string> known;
+  try {
+    if (root["sub"] && root["sub"].IsScalar()) {
+      c.sub = {root["sub"].as<std::string>()};
+      known.insert("sub");
+    } else {
+      read(root, "sub", c.sub, known);
+    }
+    read(root, "pub", c.pub, known);
+    read(root, "endpoint-file", c.endpoint_file, known);
+    read(root, "model", c.model, known);
+    read(root, "name", c.name, known);
+    read(root, "window", c.window, known);
+    read(root, "horizon", c.horizon, known);
+    read(root, "stride", c.stride, known);
+    read(root, "subjects", c.subjects, known);
+    read(root, "style-library", c.style_library, known);
+    read(root, "subject-timeout", c.subject_timeout_s, known);
+    read(root, "max-bridge", c.max_bridge_frames, known);
+    read(root, "status-period", c.status_period_s, known);
+    read(root, "backend", c.backend, known);
+    read(root, "threads", c.threads, known);
+    read(root, "log-period", c.log_period_s, known);
+    read(root, "quiet", c.quiet, known);
+    read(root, "max-message-bytes", c.max_message_bytes, known);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+  }
+  for (const auto& kv : root) {
+    const auto key = kv.first.as<std::string>();
+    if (!known.count(key))
+      throw InputError(path, static_cast<std::size_t>(kv.first.Mark().line + 1), "unknown option '" + key + "'");
+  }
+  // Relative paths in a config file are relative to the file.
+  const auto base = std::filesystem::path(path).parent_path();
+  auto rel = [&](std::string& p) {
+    if (!p.empty() && std::filesystem::path(p).is_relative()) p = (base / p).lexically_normal().string();
+  };
+  if (root["model"]) rel(c.model);
+  if (root["style-library"] || root["style_library"]) rel(c.style_library);
+  return c;
+}
+
+ParsedArgs parse_args(int argc, char** argv) {
+  CLI::App app{kDescription, "stylecast-node"};
+  app.footer(kFooter);
+  app.get_formatter()->column_width(36);
+  NodeConfig d;  // defaults, for the help text
+  std::string config_file;
+  std::vector<std::string> sub;
+  std::optional<std::string> pub, endpoint_file, model, name, style_library, backend;
+  std::optional<int> window, horizon, stride, max_bridge, threads;
+  std::optional<std::size_t> max_bytes;
+  std::optional<double> timeout, status_period, log_period;
+  std::vector<std::string> subjects;
+  bool quiet = false;
+
+  app.add_option("--config", config_file, "YAML config file (flags override it)")->type_name("FILE.yaml");
+  app.add_option("--sub", sub, "Endpoint(s) to subscribe to (default " + d.sub[0] + ")")->type_name("ENDPOINT ...");
+  app.add_option("--pub", pub, "Endpoint to bind for predictions and status; tcp://127.0.0.1:* picks a free port "
+                               "(default " + d.pub + ")")->type_name("ENDPOINT");
+  app.add_option("--endpoint-file", endpoint_file, "Write the bound --pub endpoint to FILE")->type_name("FILE");
+  app.add_option("--model", model, "Model directory (model.json, weights.pt); default models/bandai-locomotion")
+      ->type_name("DIR");
+  app.add_option("--name", name, "Node name: status/<name>, publisher id (default node)");
+  app.add_option("--window", window, "m: frames per published window (default: the model's window)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--subjects", subjects, "Serve only these subjects (default: every subject heard)")
+      ->type_name("NAME ...");
+  app.add_option("--style-library", style_library, "Directory of BVH demonstrations: presets by file stem")
+      ->type_name("DIR");
+  app.add_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
+                                             "history (default 5)")->check(CLI::NonNegativeNumber);
+  app.add_option("--status-period", status_period, "Seconds between status messages (default 1)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)")
+      ->check(CLI::IsMember({"eigen", "torch"}));
+  app.add_option("--threads", threads, "Inference threads (default 1)")->check(CLI::Range(1, 64));
+  app.add_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
+      ->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 30));
+  app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
+
+  ParsedArgs out;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    out.exit_code = app.exit(e);
+    return out;
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    out.exit_code = 2;
+    return out;
+  }
+  NodeConfig c;
+  if (!config_file.empty()) c = load_config_file(config_file, c);
+  if (!sub.empty()) c.sub = sub;
+  if (pub) c.pub = *pub;
+  if (endpoint_file) c.endpoint_file = *endpoint_file;
+  if (model) c.model = *model;
+  if (name) c.name = *name;
+  if (style_library) c.style_library = *style_library;
+  if (backend) c.backend = *backend;
+  if (window) c.window = *window;
+  if (horizon) c.horizon = *horizon;
+  if (stride) c.stride = *stride;
+  if (max_bridge) c.max_bridge_frames = *max_bridge;
+  if (threads) c.threads = *threads;
+  if (timeout) c.subject_timeout_s = *timeout;
+  if (status_period) c.status_period_s = *status_period;
+  if (log_period) c.log_period_s = *log_period;
+  if (!subjects.empty()) c.subjects = subjects;
+  if (quiet) c.quiet = true;
+  if (max_bytes) c.max_message_bytes = *max_bytes;
+  if (c.model.empty()) c.model = default_model_dir();
+  if (c.backend != "eigen" && c.backend != "torch") throw InputError(config_file, "backend must be eigen or torch");
+  if (c.sub.empty()) throw InputError(config_file.empty() ? "--sub" : config_file, "no endpoint to subscribe to");
+  out.config = c;
+  return out;
+}
+
+}  // namespace stylecast::node

@@ -1,0 +1,46 @@
+#pragma once
+// stylecast-node configuration: YAML file (--config) overridden by command-line flags.
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace stylecast::node {
+
+struct NodeConfig {
+  std::vector<std::string> sub = {"tcp://127.0.0.1:5555"};  ///< stylecast-sim's default
+  std::string pub = "tcp://127.0.0.1:5556";
+  std::string endpoint_file;  ///< the bound --pub endpoint is written here (wildcard ports)
+  std::string model;          ///< model directory; default: the repository's models/bandai-locomotion
+  std::string name = "node";  ///< status/<name> and Header.publisher_id
+  int window = 0;             ///< m: frames per published window (0: the model's)
+  int horizon = 0;            ///< frames per window by rolling out (0: m)
+  int stride = 0;             ///< K: a window every K frames (0: m)
+  std::vector<std::string> subjects;  ///< only these subjects (empty: all)
+  std::string style_library;          ///< directory of BVH demos (presets)
+  double subject_timeout_s = 5.0;
+  int max_bridge_frames = 5;
+  double status_period_s = 1.0;
+  std::string backend = "eigen";  ///< eigen | torch
+  int threads = 1;
+  double log_period_s = 1.0;  ///< one log line per (subject, reason) per period
+  /// Payloads above this are rejected (OVERSIZE, counted); ZeroMQ's own limit is twice this.
+  std::size_t max_message_bytes = std::size_t{4} << 20;
+  bool quiet = false;
+};
+
+/// Parses argv; returns the config, or an exit code (0 for --help, 2 for bad usage) after
+/// printing what CLI11 says. Throws InputError for a bad config file.
+struct ParsedArgs {
+  std::optional<NodeConfig> config;
+  int exit_code = 0;
+};
+ParsedArgs parse_args(int argc, char** argv);
+
+/// Loads a YAML config on top of `base` (keys as the long flags, '-' or '_').
+/// Throws InputError naming the file.
+NodeConfig load_config_file(const std::string& path, NodeConfig base);
+
+std::string default_model_dir();
+
+}  // namespace stylecast::node

@@ -1,0 +1,213 @@
+// stylecast-node: the receive loop. Decoding, per-subject state and windows are
+// stylecast_runtime (SubjectTracker); this file does sockets, scheduling, signals, the log.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "config.hpp"
+#include "stylecast/common/error.hpp"
+#include "stylecast/model/motion_model.hpp"
+#include "stylecast/runtime/eigen_policy.hpp"
+#include "stylecast/runtime/log.hpp"
+#include "stylecast/runtime/subject_tracker.hpp"
+#include "stylecast/transport/socket.hpp"
+#include "stylecast/transport/time.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void request_stop(int) { g_stop.store(true); }
+
+void install_signal_handlers() {
+  struct sigaction action {};
+  action.sa_handler = request_stop;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+void write_endpoint_file(const std::string& path, const std::string& endpoint) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream os(tmp);
+    os << endpoint << "\n";
+    if (!os) throw stylecast::InputError(path, "cannot write the endpoint file");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace stylecast;
+  using runtime::LogLevel;
+  using Clock = std::chrono::steady_clock;
+
+  node::NodeConfig cfg;
+  try {
+    auto parsed = node::parse_args(argc, argv);
+    if (!parsed.config) return parsed.exit_code;
+    cfg = *parsed.config;
+  } catch (const InputError& e) {
+    std::cerr << "stylecast-node: error: " << e.what() << "\n";
+    return 2;
+  }
+  install_signal_handlers();
+
+  std::unique_ptr<runtime::Predictor> predictor;
+  runtime::StyleLibrary library;
+  try {
+    model::set_inference_threads(cfg.threads);
+    auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(cfg.model));
+    const std::string id = runtime::model_id_for(cfg.model);
+    if (cfg.backend == "eigen")
+      predictor = runtime::make_eigen_predictor(*model, id, cfg.threads);
+    else
+      predictor = runtime::make_torch_predictor(model, id);
+    if (!cfg.style_library.empty()) library = runtime::StyleLibrary::load(cfg.style_library, *predictor);
+  } catch (const InputError& e) {
+    std::cerr << "stylecast-node: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "stylecast-node: error: " << cfg.model << ": " << e.what() << "\n";
+    return 1;
+  }
+
+  runtime::TrackerOptions topt;
+  topt.window = cfg.window;
+  topt.horizon = cfg.horizon;
+  topt.stride = cfg.stride;
+  topt.max_bridge_frames = cfg.max_bridge_frames;
+  topt.subject_timeout = std::chrono::milliseconds(static_cast<long>(cfg.subject_timeout_s * 1000));
+  runtime::SubjectTracker tracker(*predictor, topt, &library);
+  runtime::RateLimitedLog log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000)));
+
+  try {
+    transport::Context context;
+    transport::SocketOptions sopt;
+    // ZeroMQ disconnects a peer over its limit (the message is lost, uncounted); with twice the
+    // codec's bound an oversize message still reaches the codec and is counted.
+    sopt.max_message_bytes = 2 * cfg.max_message_bytes;
+    transport::DecodeOptions dopt;
+    dopt.max_payload_bytes = cfg.max_message_bytes;
+    sopt.receive_high_water_mark = 100000;  // queue rather than lose frames while computing
+    transport::Subscriber sub(context, sopt);
+    for (const auto& e : cfg.sub) sub.connect(e);
+    if (cfg.subjects.empty()) {
+      for (const char* prefix : {"pose/", "skeleton/", "style/"}) sub.subscribe_prefix(prefix);
+    } else {
+      for (const auto& s : cfg.subjects) {
+        sub.subscribe(transport::pose_topic(s));
+        sub.subscribe(transport::skeleton_topic(s));
+        sub.subscribe(transport::style_topic(s));
+      }
+    }
+    transport::Publisher pub(context, cfg.name, sopt);
+    const std::string endpoint = pub.bind(cfg.pub);
+    if (!cfg.endpoint_file.empty()) write_endpoint_file(cfg.endpoint_file, endpoint);
+    const std::string status_topic = transport::status_topic(cfg.name);
+    const auto start_wall = transport::now_timestamp();
+    const int m = cfg.window > 0 ? cfg.window : predictor->window();
+    if (!cfg.quiet)
+      runtime::log_line(LogLevel::kInfo,
+                        "stylecast-node '" + cfg.name + "': model " + predictor->model_id() + " (" + cfg.model +
+                            ", " + predictor->backend() + "), m " + std::to_string(m) + ", horizon " +
+                            std::to_string(tracker.horizon()) + ", stride " + std::to_string(tracker.stride()) +
+                            ", " + std::to_string(library.size()) + " preset(s); publishing on " + endpoint +
+                            ", subscribed to " + std::to_string(cfg.sub.size()) + " endpoint(s)");
+
+    auto publish_status = [&](Clock::time_point now) {
+      msgs::NodeStatus st = tracker.status(now);
+      st.mutable_header()->set_publisher_id(cfg.name);
+      *st.mutable_start_time() = start_wall;
+      pub.stamp(status_topic, *st.mutable_header());
+      *st.mutable_header()->mutable_capture_time() = st.header().publish_time();
+      pub.publish(status_topic, st);
+    };
+    auto flush_notices = [&](Clock::time_point now) {
+      for (const auto& n : tracker.take_notices()) {
+        if (cfg.quiet && n.level == runtime::Notice::Level::kInfo) continue;
+        log.log(n.level == runtime::Notice::Level::kInfo ? LogLevel::kInfo : LogLevel::kWarning, n.subject, n.key,
+                n.text, now);
+      }
+    };
+    auto handle = [&](const transport::Multipart& frames, Clock::time_point now) {
+      auto decoded = transport::decode(frames, dopt);
+      if (!decoded) {
+        tracker.on_decode_failure(decoded.error(), now);
+        return;
+      }
+      try {
+        tracker.on_envelope(*decoded, now);
+      } catch (const std::exception& e) {  // a bug, not bad input: report, keep serving
+        log.log(LogLevel::kError, "", "internal", std::string("internal error on a message: ") + e.what(), now);
+      }
+    };
+
+    const auto status_period = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(cfg.status_period_s));
+    auto next_status = Clock::now() + status_period;
+    while (!g_stop.load()) {
+      auto now = Clock::now();
+      const auto wait = std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(next_status - now),
+                                   std::chrono::milliseconds(0), std::chrono::milliseconds(20));
+      auto received = sub.receive_raw(wait);
+      if (received) {
+        handle(*received, Clock::now());
+        // Everything queued first: windows are computed once for the newest frames.
+        for (int i = 0; i < 100000; ++i) {
+          auto more = sub.receive_raw(std::chrono::milliseconds(0));
+          if (!more) break;
+          handle(*more, Clock::now());
+        }
+      }
+      for (auto& w : tracker.compute_due()) {
+        const std::string topic = transport::prediction_topic(w.subject);
+        pub.stamp(topic, *w.window.mutable_header());
+        const auto done = Clock::now();
+        const auto latency = std::max<Clock::duration>(done - w.last_receive, Clock::duration::zero());
+        *w.window.mutable_compute_latency() =
+            transport::to_duration(std::chrono::duration_cast<std::chrono::nanoseconds>(latency));
+        try {
+          pub.publish(topic, w.window);
+          tracker.record_published(w.subject, std::chrono::duration_cast<std::chrono::nanoseconds>(latency), done);
+        } catch (const std::exception& e) {
+          log.log(LogLevel::kError, w.subject, "publish", std::string("cannot publish: ") + e.what(), done);
+        }
+      }
+      now = Clock::now();
+      if (now >= next_status) {
+        tracker.expire(now);
+        publish_status(now);
+        next_status = now + status_period;
+      }
+      flush_notices(now);
+    }
+    const auto now = Clock::now();
+    flush_notices(now);
+    publish_status(now);
+    if (!cfg.quiet) {
+      std::uint64_t frames = 0, windows = 0;
+      for (const auto& [id, s] : tracker.subjects()) {
+        frames += s.frames_in;
+        windows += s.windows_out;
+      }
+      runtime::log_line(LogLevel::kInfo, "stopping: " + std::to_string(tracker.subjects().size()) + " subject(s), " +
+                                             std::to_string(frames) + " frames in, " + std::to_string(windows) +
+                                             " windows out; last status published");
+    }
+    // Give ZeroMQ's I/O thread a moment to hand the last status to the socket (linger is 0).
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  } catch (const transport::TransportError& e) {
+    std::cerr << "stylecast-node: error: " << e.what() << "\n";
+    return 1;
+  } catch (const InputError& e) {
+    std::cerr << "stylecast-node: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,437 @@
+// stylecast-sim and stylecast-node as child processes (killed by ChildProcess's destructor),
+// a subscriber in the test: predictions for every subject, style switches, every fault of
+// the simulator's fault injection survived and counted, bad input from a second publisher,
+// subject timeout, clean shutdown, and a missing model. Free ports (tcp://127.0.0.1:* and
+// --endpoint-file), deadlines instead of sleeps.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "child_process.hpp"
+#include "stylecast/bvh/bvh.hpp"
+#include "stylecast/transport/convert.hpp"
+#include "stylecast/transport/socket.hpp"
+
+namespace stylecast {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
+
+const fs::path kBin = STYLECAST_BIN_DIR;
+const fs::path kData = fs::path(STYLECAST_DATA_DIR) / "bandai2";
+const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
+
+fs::path take(const std::string& name) { return kData / ("dataset-2_" + name + ".bvh"); }
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = fs::temp_directory_path() / ("stylecast_node_test_" + std::to_string(rd()));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_text(const fs::path& file) {
+  std::ifstream is(file);
+  std::stringstream ss;
+  ss << is.rdbuf();
+  return ss.str();
+}
+
+/// Waits for `file` to hold an endpoint (the process writes it once bound).
+std::string wait_endpoint(const fs::path& file, test::ChildProcess& process, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    std::string e = read_text(file);
+    while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
+    if (!e.empty()) return e;
+    if (process.wait_for_exit(0ms)) break;
+    std::this_thread::sleep_for(10ms);
+  }
+  return {};
+}
+
+std::uint64_t reason_count(const msgs::SubjectStatus& s, msgs::RejectReason reason) {
+  for (const auto& r : s.rejected())
+    if (r.reason() == reason) return r.count();
+  return 0;
+}
+
+/// A running simulator and node with a subscriber on the node.
+class NodeRun {
+ public:
+  NodeRun(const std::vector<std::string>& sim_args, const std::vector<std::string>& node_args,
+          const std::vector<std::string>& extra_subs = {}) {
+    if (!fs::exists(kModel / "weights.pt")) throw std::runtime_error("no model at " + kModel.string());
+    std::vector<std::string> s = {(kBin / "stylecast-sim").string(), "--pub", "tcp://127.0.0.1:*", "--endpoint-file",
+                                  (dir.path() / "sim.ep").string(), "--quiet"};
+    s.insert(s.end(), sim_args.begin(), sim_args.end());
+    sim = std::make_unique<test::ChildProcess>(s, dir.path() / "sim.out", dir.path() / "sim.err");
+    sim_endpoint = wait_endpoint(dir.path() / "sim.ep", *sim, 10s);
+    if (sim_endpoint.empty()) throw std::runtime_error("sim did not start: " + read_text(dir.path() / "sim.err"));
+    std::vector<std::string> n = {(kBin / "stylecast-node").string(), "--sub", sim_endpoint};
+    n.insert(n.end(), extra_subs.begin(), extra_subs.end());
+    const std::vector<std::string> rest = {"--pub", "tcp://127.0.0.1:*", "--endpoint-file",
+                                           (dir.path() / "node.ep").string(), "--model", kModel.string(),
+                                           "--status-period", "0.25", "--log-period", "0"};
+    n.insert(n.end(), rest.begin(), rest.end());
+    n.insert(n.end(), node_args.begin(), node_args.end());
+    node = std::make_unique<test::ChildProcess>(n, dir.path() / "node.out", dir.path() / "node.err");
+    node_endpoint = wait_endpoint(dir.path() / "node.ep", *node, 20s);
+    if (node_endpoint.empty()) throw std::runtime_error("node did not start: " + read_text(dir.path() / "node.err"));
+    sub.connect(node_endpoint);
+    sub.subscribe_prefix("prediction/");
+    sub.subscribe_prefix("status/");
+  }
+
+  /// Receives until `done` says so or the deadline passes; returns whether `done` did.
+  bool receive_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline) {
+      auto r = sub.receive(50ms);
+      if (r && !*r) rejected.push_back(r->error().message);
+      if (r && *r) {
+        if (auto* w = std::get_if<msgs::PredictedWindow>(&(*r)->message)) windows[w->header().subject_id()].push_back(*w);
+        if (auto* st = std::get_if<msgs::NodeStatus>(&(*r)->message)) status = *st, ++statuses;
+      }
+      if (done()) return true;
+    }
+    return done();
+  }
+
+  const msgs::SubjectStatus* subject_status(const std::string& subject) const {
+    if (!status) return nullptr;
+    for (const auto& s : status->subjects())
+      if (s.subject_id() == subject) return &s;
+    return nullptr;
+  }
+
+  std::string node_log() const { return read_text(dir.path() / "node.err"); }
+
+  TempDir dir;
+  std::unique_ptr<test::ChildProcess> sim, node;
+  std::string sim_endpoint, node_endpoint;
+  transport::Context context;
+  transport::Subscriber sub{context};
+  std::map<std::string, std::vector<msgs::PredictedWindow>> windows;
+  std::optional<msgs::NodeStatus> status;
+  int statuses = 0;
+  std::vector<std::string> rejected;  // by the test's own decoder: the node sent something invalid
+};
+
+TEST(NodeIntegration, PredictionsArriveForEverySubjectAndShutdownIsClean) {
+  // Options from a config file, one of them overridden by a flag.
+  TempDir config_dir;
+  const fs::path config = config_dir.path() / "node.yaml";
+  { std::ofstream(config) << "horizon: 15\nstride: 5\nname: cfg-node\n"; }
+  NodeRun run({"--bvh", take("walk_normal_001").string(), take("walk_elderly_001").string(), "--loop"},
+              {"--config", config.string(), "--horizon", "20"});
+  const std::set<std::string> subjects = {"dataset-2_walk_normal_001", "dataset-2_walk_elderly_001"};
+  ASSERT_TRUE(run.receive_until(
+      [&] {
+        for (const auto& s : subjects)
+          if (run.windows[s].size() < 3) return false;
+        return true;
+      },
+      15s))
+      << run.node_log();
+  for (const auto& s : subjects) {
+    const msgs::PredictedWindow& w = run.windows[s].back();
+    EXPECT_FALSE(transport::validate(w).has_value());
+    EXPECT_EQ(w.frames().frame_count(), 20u);  // m = 10 rolled out to the horizon (the flag's 20)
+    EXPECT_EQ(w.joint_positions_size(), 3 * 22 * 20);
+    EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_HISTORY);
+    EXPECT_NE(w.model_id().find("bandai-locomotion@"), std::string::npos);
+    // stride 5 from the file: consecutive windows 5 frames apart; the name from the file too.
+    const auto& all = run.windows[s];
+    EXPECT_EQ(all[all.size() - 1].first_frame_index() - all[all.size() - 2].first_frame_index(), 5u);
+    EXPECT_EQ(w.header().publisher_id(), "cfg-node");
+    // World frame of the stream: the predicted root is near the subject's current position.
+    EXPECT_GT(std::abs(w.frames().root_positions(1)), 10.0);  // hips height in cm, not canonical 0
+  }
+  // SIGTERM: the window in flight finished, a last status, exit 0. Statuses are 0.25 s apart:
+  // the signal goes out right after one, so the next one within 0.2 s is the last one.
+  ASSERT_TRUE(run.receive_until([&] { return run.statuses > 0; }, 5s));
+  const int before = run.statuses;
+  run.receive_until([&] { return run.statuses > before; }, 1s);
+  run.node->send_signal(SIGTERM);
+  const int at_signal = run.statuses;
+  run.receive_until([&] { return run.statuses > at_signal; }, 3s);
+  const auto code = run.node->wait_for_exit(10s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 0) << run.node_log();
+  EXPECT_GT(run.statuses, at_signal) << "no last status after SIGTERM\n" << run.node_log();
+  EXPECT_TRUE(run.rejected.empty()) << run.rejected.front();
+  EXPECT_NE(run.node_log().find("last status published"), std::string::npos);
+}
+
+TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
+  // Two nodes on one stream, one with a style library: they predict identically until the
+  // preset arrives, then only the one that knows the preset changes its windows.
+  TempDir lib;
+  fs::create_symlink(take("walk_elderly_002"), lib.path() / "elderly.bvh");
+  const fs::path scenario = lib.path() / "scenario.yaml";
+  {
+    std::ofstream os(scenario);
+    os << "subjects:\n  walker: {bvh: " << take("walk_normal_001").string() << ", loop: true}\n"
+       << "events:\n  - {at: 5.5, subject: walker, style_preset: elderly}\n"
+       << "  - {at: 7.0, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
+       << ", from: 0, to: 60, name: old}}\n";
+  }
+  NodeRun styled({"--scenario", scenario.string()},
+                 {"--stride", "1", "--style-library", lib.path().string(), "--name", "styled"});
+  // The second node subscribes to the same simulator.
+  TempDir dir2;
+  test::ChildProcess plain({(kBin / "stylecast-node").string(), "--sub", styled.sim_endpoint, "--pub",
+                            "tcp://127.0.0.1:*", "--endpoint-file", (dir2.path() / "node.ep").string(), "--model",
+                            kModel.string(), "--stride", "1", "--name", "plain", "--status-period", "0.25"},
+                           dir2.path() / "out", dir2.path() / "err");
+  const std::string plain_ep = wait_endpoint(dir2.path() / "node.ep", plain, 20s);
+  ASSERT_FALSE(plain_ep.empty()) << read_text(dir2.path() / "err");
+  styled.sub.connect(plain_ep);
+
+  std::map<std::uint64_t, std::pair<const msgs::PredictedWindow*, const msgs::PredictedWindow*>> by_frame;
+  ASSERT_TRUE(styled.receive_until(
+      [&] {
+        for (const auto& w : styled.windows["walker"])
+          if (w.style().source() == msgs::STYLE_SOURCE_DEMONSTRATION) return true;
+        return false;
+      },
+      20s))
+      << styled.node_log();
+  // Pair the windows of both nodes by first frame (publisher_id tells the nodes apart).
+  std::map<std::uint64_t, msgs::PredictedWindow> a, b;
+  for (const auto& w : styled.windows["walker"]) (w.header().publisher_id() == "styled" ? a : b)[w.first_frame_index()] = w;
+  // The first window under the preset; before it, once both nodes have a full history and
+  // have re-encoded the style from it (frames P-20..P-1), both predict the same.
+  std::uint64_t first_styled = 0;
+  for (const auto& [frame, w] : a)
+    if (w.style().source() != msgs::STYLE_SOURCE_HISTORY && first_styled == 0) first_styled = frame;
+  ASSERT_GT(first_styled, 20u);
+  int same_before = 0, differ_after = 0, compared_after = 0;
+  for (const auto& [frame, wa] : a) {
+    auto it = b.find(frame);
+    if (it == b.end() || frame + 20 < first_styled) continue;
+    double diff = 0;
+    for (int i = 0; i < wa.joint_positions_size(); ++i)
+      diff = std::max(diff, std::abs(wa.joint_positions(i) - it->second.joint_positions(i)));
+    if (frame < first_styled) {
+      EXPECT_EQ(wa.style().source(), msgs::STYLE_SOURCE_HISTORY);
+      EXPECT_LT(diff, 1e-6) << "frame " << frame << ": same input, same style, different windows";
+      ++same_before;
+    } else {
+      EXPECT_EQ(it->second.style().source(), msgs::STYLE_SOURCE_HISTORY);  // the plain node has no presets
+      ++compared_after;
+      if (diff > 1e-3) ++differ_after;
+    }
+  }
+  EXPECT_GE(same_before, 15);
+  EXPECT_GT(compared_after, 10);
+  EXPECT_GT(differ_after, compared_after * 9 / 10) << differ_after << " of " << compared_after;
+  // The preset came first, then the demonstration; both shown in windows and status.
+  bool saw_preset = false;
+  for (const auto& [frame, w] : a) {
+    if (w.style().source() == msgs::STYLE_SOURCE_PRESET) {
+      saw_preset = true;
+      EXPECT_EQ(w.style().name(), "elderly");
+    }
+    if (w.style().source() == msgs::STYLE_SOURCE_DEMONSTRATION) {
+      EXPECT_TRUE(saw_preset);
+      EXPECT_EQ(w.style().name(), "old");
+      EXPECT_EQ(w.style().request_publisher_id(), "sim");
+    }
+  }
+  EXPECT_TRUE(saw_preset);
+  ASSERT_TRUE(styled.receive_until(
+      [&] {
+        const auto* s = styled.subject_status("walker");
+        return styled.status && styled.status->header().publisher_id() == "styled" && s &&
+               s->current_style().source() == msgs::STYLE_SOURCE_DEMONSTRATION;
+      },
+      5s));
+  // The plain node counted the unknown preset, once (the latched re-sends are not new requests).
+  ASSERT_TRUE(styled.receive_until(
+      [&] {
+        const auto* s = styled.subject_status("walker");
+        return styled.status->header().publisher_id() == "plain" && s &&
+               reason_count(*s, msgs::REJECT_REASON_UNKNOWN_PRESET) == 1;
+      },
+      5s));
+}
+
+TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
+  TempDir out;
+  const fs::path summary = out.path() / "summary.json", fault_log = out.path() / "faults.jsonl";
+  NodeRun run({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop", "--duration", "7",
+               "--drop", "0.04", "--duplicate", "0.04", "--reorder", "0.04", "--nan", "0.03", "--truncate", "0.03",
+               "--garbage", "0.03", "--jitter-ms", "3", "--pause-every", "3", "--pause-for", "1", "--seed", "5",
+               "--summary-json", summary.string(), "--fault-log", fault_log.string()},
+              {"--stride", "1", "--subject-timeout", "30"});
+  ASSERT_TRUE(run.sim->wait_for_exit(15s).has_value());
+  const auto sim = nlohmann::json::parse(read_text(summary));
+  const auto last_index = sim.at("subjects").at(0).at("last_frame_index").get<std::uint64_t>();
+  // The node's status catches up with the end of the stream (and it is still serving).
+  ASSERT_TRUE(run.receive_until(
+      [&] {
+        const auto* s = run.subject_status("walker");
+        return s && s->last_frame_index() + 2 >= last_index && run.statuses > 2;
+      },
+      10s))
+      << (run.status ? run.status->DebugString() : "no status");
+  const msgs::SubjectStatus s = *run.subject_status("walker");
+  // The faults injected after the node joined the stream (its first accepted frame); a corrupt
+  // frame just before it may also have reached the node.
+  std::map<std::string, std::uint64_t> after, around;
+  std::istringstream lines(read_text(fault_log));
+  for (std::string line; std::getline(lines, line);) {
+    const auto j = nlohmann::json::parse(line);
+    const std::string fault = j.at("fault").get<std::string>();
+    if (fault == "pause") {  // seen as a gap only when the stream resumes after it
+      if (j.at("t_s").get<double>() + 1.0 + 0.2 < sim.at("elapsed_s").get<double>()) ++after[fault];
+      continue;
+    }
+    const auto f = j.value("frame_index", std::uint64_t{0});
+    if (f > s.first_frame_index()) ++after[fault];
+    else if (f + 5 > s.first_frame_index()) ++around[fault];
+  }
+  auto expect_counted = [&](std::uint64_t node, std::uint64_t expected, std::uint64_t slack, const char* what) {
+    EXPECT_GE(node, expected) << what;
+    EXPECT_LE(node, expected + slack) << what;
+  };
+  EXPECT_GT(s.windows_out(), 50u);
+  for (const char* fault : {"drop", "duplicate", "reorder", "nan", "garbage"})
+    EXPECT_GT(after[fault], 0u) << "no " << fault << " injected after the node joined: change the seed";
+  expect_counted(reason_count(s, msgs::REJECT_REASON_NON_FINITE), after["nan"], around["nan"], "nan");
+  expect_counted(reason_count(s, msgs::REJECT_REASON_UNPARSABLE) + reason_count(s, msgs::REJECT_REASON_SIZE_MISMATCH) +
+                     reason_count(s, msgs::REJECT_REASON_MISSING_FIELD),
+                 after["garbage"] + after["truncate"], around["garbage"] + around["truncate"], "garbage/truncate");
+  expect_counted(reason_count(s, msgs::REJECT_REASON_DUPLICATE), after["duplicate"], around["duplicate"], "duplicate");
+  // A late frame whose successor was lost (dropped, corrupt) is in order by the time it comes.
+  EXPECT_GE(reason_count(s, msgs::REJECT_REASON_OUT_OF_ORDER), 1u);
+  EXPECT_LE(reason_count(s, msgs::REJECT_REASON_OUT_OF_ORDER), after["reorder"] + around["reorder"]);
+  // Drops and the frames lost to corruption leave short gaps, bridged; each 1 s freeze a long
+  // one, which resets the history.
+  EXPECT_GE(s.gaps_bridged(), 1u);
+  EXPECT_GE(after["pause"], 1u);
+  EXPECT_GE(s.history_resets(), after["pause"]);
+  EXPECT_NE(run.node_log().find("rejected (non_finite)"), std::string::npos);
+  EXPECT_NE(run.node_log().find("history reset"), std::string::npos);
+  EXPECT_FALSE(run.node->wait_for_exit(0ms).has_value()) << "the node died";
+}
+
+TEST(NodeIntegration, BadInputFromASecondPublisherIsCountedAndDisturbsNoOneElse) {
+  transport::Context ctx;
+  transport::Publisher rogue(ctx, "rogue");
+  const std::string rogue_ep = rogue.bind("tcp://127.0.0.1:*");
+  NodeRun run({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop"},
+              {"--max-message-bytes", "65536", "--subject-timeout", "1.5"}, {rogue_ep});
+  // A skeleton that is not the model's, poses for it, a too-short demonstration for the walker,
+  // an oversize payload, a bad topic and a message of the wrong type.
+  kinematics::Skeleton other;
+  other.joint_names = {"Hips", "Spine"};
+  other.parents = {-1, 0};
+  other.offsets = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 10, 0)};
+  other.end_sites = {std::nullopt, std::nullopt};
+  other.rotation_orders = {kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY};
+  const auto layout = transport::PoseLayout::of(other);
+  std::uint64_t frame = 1;
+  auto send_bad = [&] {
+    msgs::Skeleton k = transport::skeleton_to_msg(other, 1.0 / 30.0);
+    k.mutable_header()->set_subject_id("robot");
+    rogue.stamp("skeleton/robot", *k.mutable_header());
+    rogue.publish("skeleton/robot", k);
+    msgs::PoseFrame p = transport::pose_to_msg(layout, Eigen::VectorXd::Zero(9), frame++);
+    p.mutable_header()->set_subject_id("robot");
+    rogue.stamp("pose/robot", *p.mutable_header());
+    *p.mutable_header()->mutable_capture_time() = p.header().publish_time();
+    rogue.publish("pose/robot", p);
+    rogue.publish_raw({"pose/walker", "stylecast.msgs.PoseFrame", std::string(100000, 'x')});
+    rogue.publish_raw({"pose/not a name!", "stylecast.msgs.PoseFrame", "y"});
+    rogue.publish_raw({"style/walker", "stylecast.msgs.PoseFrame", ""});
+  };
+  bool sent_demo = false;
+  ASSERT_TRUE(run.receive_until(
+      [&] {
+        send_bad();
+        const auto* w = run.subject_status("walker");
+        if (w && w->frames_in() > 0 && !sent_demo) {
+          // The walker's skeleton is known now: a demonstration of 5 frames (too short).
+          const auto clip = bvh::to_pose_clip(bvh::read_file(take("walk_normal_001")));
+          msgs::StyleDemo demo;
+          demo.mutable_header()->set_subject_id("walker");
+          rogue.stamp("style/walker", *demo.mutable_header());
+          *demo.mutable_demonstration() = transport::clip_to_msg(transport::PoseLayout::of(clip.skeleton),
+                                                                 clip.poses.topRows(5), clip.frame_time_s);
+          rogue.publish("style/walker", demo);
+          sent_demo = true;
+        }
+        const auto* r = run.subject_status("robot");
+        return w && r && reason_count(*r, msgs::REJECT_REASON_SKELETON_MISMATCH) >= 2 &&
+               reason_count(*w, msgs::REJECT_REASON_OVERSIZE) >= 2 &&
+               reason_count(*w, msgs::REJECT_REASON_WRONG_TYPE) >= 2 && run.status->unattributed_rejected_size() > 0 &&
+               reason_count(*w, msgs::REJECT_REASON_DEMO_TOO_SHORT) == 1 &&
+               run.windows["walker"].size() >= 5;
+      },
+      15s))
+      << (run.status ? run.status->DebugString() : "no status");
+  const auto* r = run.subject_status("robot");
+  EXPECT_EQ(r->frames_in(), 0u);
+  EXPECT_NE(r->rejected(0).last_message().find("does not match"), std::string::npos);
+  // The walker was served all along: windows keep coming 10 frames apart.
+  const auto& w = run.windows["walker"];
+  for (std::size_t i = 1; i < w.size(); ++i) EXPECT_EQ(w[i].first_frame_index() - w[i - 1].first_frame_index(), 10u);
+  // The rogue goes quiet: its subject is dropped after the timeout and reported.
+  ASSERT_TRUE(run.receive_until([&] { return run.status->subjects_dropped() >= 1; }, 10s)) << run.node_log();
+  EXPECT_EQ(run.status->dropped_subjects(0).subject_id(), "robot");
+  EXPECT_NE(run.subject_status("walker"), nullptr);
+  EXPECT_TRUE(run.receive_until([&] { return run.node_log().find("subject robot dropped") != std::string::npos; }, 2s));
+}
+
+TEST(NodeIntegration, MissingOrCorruptModelIsAOneLineErrorNamingTheFile) {
+  TempDir dir;
+  {
+    test::ChildProcess node({(kBin / "stylecast-node").string(), "--model", (dir.path() / "nope").string()},
+                            dir.path() / "out", dir.path() / "err");
+    const auto code = node.wait_for_exit(20s);
+    ASSERT_TRUE(code.has_value());
+    EXPECT_EQ(*code, 1);
+    const std::string err = read_text(dir.path() / "err");
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_NE(err.find((dir.path() / "nope").string()), std::string::npos) << err;
+  }
+  fs::create_directories(dir.path() / "bad");
+  fs::copy_file(kModel / "model.json", dir.path() / "bad" / "model.json");
+  { std::ofstream(dir.path() / "bad" / "weights.pt") << "not a zip"; }
+  test::ChildProcess node({(kBin / "stylecast-node").string(), "--model", (dir.path() / "bad").string()},
+                          dir.path() / "out2", dir.path() / "err2");
+  const auto code = node.wait_for_exit(20s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 1);
+  const std::string err = read_text(dir.path() / "err2");
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_NE(err.find("weights.pt"), std::string::npos) << err;
+}
+
+}  // namespace
+}  // namespace stylecast

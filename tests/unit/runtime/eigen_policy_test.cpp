@@ -1,0 +1,115 @@
+// The Eigen implementation of the network against libtorch (MotionModel), on the shipped
+// models: the same style latents and the same predicted windows, to 1e-5 (relative to the
+// value's magnitude where it exceeds 1, e.g. root positions in cm).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "stylecast/model/motion_model.hpp"
+#include "stylecast/runtime/eigen_policy.hpp"
+
+namespace stylecast::runtime {
+namespace {
+
+// A plausible motion: the model's mean pose with a slow random walk on the modelled dims
+// and, for canonicalising models, a root that walks and turns.
+kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int frames, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  kinematics::PoseSequence poses = kinematics::PoseSequence::Zero(frames, info.pose_dim());
+  const auto& n = info.normalisation;
+  Eigen::VectorXd offset = Eigen::VectorXd::Zero(n.dims.size());
+  for (int f = 0; f < frames; ++f) {
+    for (std::size_t i = 0; i < n.dims.size(); ++i) {
+      offset[i] += 0.2 * noise(rng) * n.velocity_std[i];
+      poses(f, n.dims[i]) = n.mean[i] + offset[i];
+    }
+  }
+  return poses;
+}
+
+void expect_close(const kinematics::PoseSequence& eigen, const kinematics::PoseSequence& torch, double tol) {
+  ASSERT_EQ(eigen.rows(), torch.rows());
+  ASSERT_EQ(eigen.cols(), torch.cols());
+  double worst = 0;
+  Eigen::Index wr = 0, wc = 0;
+  for (Eigen::Index r = 0; r < eigen.rows(); ++r)
+    for (Eigen::Index c = 0; c < eigen.cols(); ++c) {
+      const double err = std::abs(eigen(r, c) - torch(r, c)) / std::max(1.0, std::abs(torch(r, c)));
+      if (err > worst) worst = err, wr = r, wc = c;
+    }
+  EXPECT_LE(worst, tol) << "frame " << wr << " value " << wc << ": eigen " << eigen(wr, wc) << " torch "
+                        << torch(wr, wc);
+}
+
+class EigenMatchesTorch : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EigenMatchesTorch, SameLatentsAndWindowsIncrementalAndBatched) {
+  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
+  auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
+  const auto torch_path = make_torch_predictor(model, "m");
+  const auto eigen_path = make_eigen_predictor(*model, "m", 2);
+  const auto& info = model->info();
+  const int frames = std::max(info.config.history, info.config.demo_length) + 7;
+
+  std::vector<std::unique_ptr<PredictorState>> torch_states, eigen_states;
+  std::vector<Eigen::VectorXf> styles;
+  for (unsigned subject = 0; subject < 3; ++subject) {
+    const auto motion = synthetic_motion(info, frames - 5 * static_cast<int>(subject), 17 + subject);
+    auto ts = torch_path->new_state();
+    auto es = eigen_path->new_state();
+    for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+      torch_path->observe(*ts, motion.row(f).transpose());
+      eigen_path->observe(*es, motion.row(f).transpose());
+    }
+    const Eigen::VectorXf bt = torch_path->encode_behavior(motion);
+    const Eigen::VectorXf be = eigen_path->encode_behavior(motion);
+    EXPECT_LE((bt - be).cwiseAbs().maxCoeff(), 1e-5) << "style latent of subject " << subject;
+    // One window, and a horizon past it (the rollout feeds its window back into the encoder).
+    {  // the model is trained: not the zero-velocity output of an untrained one
+      const auto w = torch_path->rollout(*ts, bt, info.config.window);
+      const Eigen::RowVectorXd last = motion.row(motion.rows() - 1);
+      EXPECT_GT((w.rowwise() - last).cwiseAbs().maxCoeff(), 1e-3);
+    }
+    for (int horizon : {info.config.window, info.config.horizon}) {
+      SCOPED_TRACE("subject " + std::to_string(subject) + ", horizon " + std::to_string(horizon));
+      expect_close(eigen_path->rollout(*es, bt, horizon), torch_path->rollout(*ts, bt, horizon), 1e-5);
+    }
+    torch_states.push_back(std::move(ts));
+    eigen_states.push_back(std::move(es));
+    styles.push_back(bt);
+  }
+  // A batch of subjects of different history lengths gives each one's own window.
+  std::vector<const PredictorState*> batch;
+  std::vector<const Eigen::VectorXf*> b;
+  for (std::size_t i = 0; i < eigen_states.size(); ++i) batch.push_back(eigen_states[i].get()), b.push_back(&styles[i]);
+  std::vector<PoseSequence> out;
+  eigen_path->rollout_batch(batch, b, info.config.window, out);
+  ASSERT_EQ(out.size(), batch.size());
+  for (std::size_t i = 0; i < out.size(); ++i)
+    expect_close(out[i], torch_path->rollout(*torch_states[i], styles[i], info.config.window), 1e-5);
+}
+
+TEST_P(EigenMatchesTorch, ShortHistoriesAfterOneAndTwoFrames) {
+  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
+  auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
+  const auto torch_path = make_torch_predictor(model, "m");
+  const auto eigen_path = make_eigen_predictor(*model, "m");
+  const auto motion = synthetic_motion(model->info(), 2, 5);
+  auto ts = torch_path->new_state();
+  auto es = eigen_path->new_state();
+  const Eigen::VectorXf b = Eigen::VectorXf::Constant(model->info().config.latent, 0.3f);
+  for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+    torch_path->observe(*ts, motion.row(f).transpose());
+    eigen_path->observe(*es, motion.row(f).transpose());
+    expect_close(eigen_path->rollout(*es, b, 10), torch_path->rollout(*ts, b, 10), 1e-5);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ShippedModels, EigenMatchesTorch, ::testing::Values("h36m", "bandai-locomotion"));
+
+}  // namespace
+}  // namespace stylecast::runtime

@@ -1,0 +1,349 @@
+// The node's per-subject state machine without sockets: sequence rules, gaps, resets,
+// style switches, timeouts, and that one subject's bad input leaves the others alone.
+#include <gtest/gtest.h>
+
+#include "fake_predictor.hpp"
+#include "stylecast/runtime/subject_tracker.hpp"
+#include "stylecast/transport/time.hpp"
+
+namespace stylecast::runtime {
+namespace {
+
+using test::fake_skeleton;
+using test::FakePredictor;
+using test::FakeState;
+using namespace std::chrono_literals;
+
+msgs::Skeleton skeleton_msg(const std::string& subject, std::uint64_t seq = 1,
+                            const kinematics::Skeleton& s = fake_skeleton()) {
+  msgs::Skeleton m = transport::skeleton_to_msg(s, 1.0 / 30.0);
+  m.mutable_header()->set_publisher_id("sim");
+  m.mutable_header()->set_sequence(seq);
+  m.mutable_header()->set_subject_id(subject);
+  return m;
+}
+
+Eigen::VectorXd pose_value(double x) {
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(kinematics::pose_dim(2));
+  p[0] = x;
+  p[4] = 0.1;  // some rotation of the root about y
+  return p;
+}
+
+msgs::PoseFrame pose_msg(const std::string& subject, std::uint64_t frame, std::uint64_t seq, double x,
+                         const kinematics::Skeleton& s = fake_skeleton()) {
+  msgs::PoseFrame m = transport::pose_to_msg(transport::PoseLayout::of(s), pose_value(x), frame);
+  m.mutable_header()->set_publisher_id("sim");
+  m.mutable_header()->set_sequence(seq);
+  m.mutable_header()->set_subject_id(subject);
+  *m.mutable_header()->mutable_capture_time() = transport::now_timestamp();
+  return m;
+}
+
+msgs::StyleDemo demo_msg(const std::string& subject, std::uint64_t seq, int frames, double x) {
+  msgs::StyleDemo m;
+  m.mutable_header()->set_publisher_id("ui");
+  m.mutable_header()->set_sequence(seq);
+  m.mutable_header()->set_subject_id(subject);
+  m.set_style_name("proud");
+  kinematics::PoseSequence poses(frames, kinematics::pose_dim(2));
+  for (int f = 0; f < frames; ++f) poses.row(f) = pose_value(x).transpose();
+  *m.mutable_demonstration() = transport::clip_to_msg(transport::PoseLayout::of(fake_skeleton()), poses, 1.0 / 30.0);
+  return m;
+}
+
+std::uint64_t count(const SubjectState& s, msgs::RejectReason r) {
+  auto it = s.rejected.find(r);
+  return it == s.rejected.end() ? 0 : it->second.count;
+}
+
+struct TrackerTest : ::testing::Test {
+  FakePredictor predictor;
+  StyleLibrary library;
+  Clock::time_point t0 = Clock::now();
+  TrackerOptions options() {
+    TrackerOptions o;
+    o.subject_timeout = 1000ms;
+    o.max_bridge_frames = 3;
+    return o;
+  }
+  // Feeds frames [first, last] in order, sequence = frame index.
+  void feed(SubjectTracker& sut, const std::string& subject, std::uint64_t first, std::uint64_t last) {
+    for (std::uint64_t f = first; f <= last; ++f) sut.on_pose(pose_msg(subject, f, f, static_cast<double>(f)), t0);
+  }
+};
+
+TEST_F(TrackerTest, WindowEveryMFramesByDefaultWithFrameIndicesAndStyle) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 1);
+  EXPECT_TRUE(sut.compute_due().empty());
+  feed(sut, "S1", 2, 2);
+  auto windows = sut.compute_due();
+  ASSERT_EQ(windows.size(), 1u);
+  EXPECT_EQ(windows[0].subject, "S1");
+  EXPECT_EQ(windows[0].window.first_frame_index(), 3u);
+  EXPECT_EQ(windows[0].window.frames().frame_count(), 2u);
+  EXPECT_EQ(windows[0].window.joint_positions_size(), 2 * 2 * 3);
+  EXPECT_EQ(windows[0].window.style().source(), msgs::STYLE_SOURCE_HISTORY);
+  EXPECT_EQ(windows[0].window.model_id(), "fake@0");
+}
+
+TEST_F(TrackerTest, StrideOneGivesAWindowPerFrameAndHorizonRollsOut) {
+  TrackerOptions o = options();
+  o.stride = 1;
+  o.horizon = 5;
+  SubjectTracker sut(predictor, o);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  for (std::uint64_t f = 1; f <= 4; ++f) {
+    feed(sut, "S1", f, f);
+    auto w = sut.compute_due();
+    ASSERT_EQ(w.size(), 1u) << "frame " << f;
+    EXPECT_EQ(w[0].window.frames().frame_count(), 5u);
+  }
+}
+
+TEST_F(TrackerTest, FallingBehindComputesOnlyTheNewestWindowAndCountsSkipped) {
+  TrackerOptions o = options();
+  o.stride = 1;
+  SubjectTracker sut(predictor, o);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 5);  // five frames queued before the loop computes
+  auto w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].window.first_frame_index(), 6u);
+  EXPECT_EQ(sut.find("S1")->windows_skipped, 4u);
+}
+
+TEST_F(TrackerTest, DuplicateAndOutOfOrderFramesAreDroppedAndCounted) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 5);
+  sut.on_pose(pose_msg("S1", 5, 5, 5), t0);  // duplicate
+  sut.on_pose(pose_msg("S1", 4, 6, 4), t0);  // late
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_DUPLICATE), 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_OUT_OF_ORDER), 1u);
+  EXPECT_EQ(s.frames_in, 5u);
+  EXPECT_EQ(s.policy->frames_observed(), 5);
+}
+
+TEST_F(TrackerTest, ShortGapIsBridgedByInterpolation) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 2);
+  sut.on_pose(pose_msg("S1", 5, 3, 5.0), t0);  // frames 3, 4 missing
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(s.gaps_bridged, 1u);
+  EXPECT_EQ(s.frames_bridged, 2u);
+  EXPECT_EQ(s.history_resets, 0u);
+  const auto& frames = static_cast<const FakeState&>(*s.policy).frames;
+  ASSERT_EQ(frames.size(), 5u);
+  EXPECT_NEAR(frames[2][0], 3.0, 1e-9);
+  EXPECT_NEAR(frames[3][0], 4.0, 1e-9);
+  EXPECT_NEAR(frames[3][4], 0.1, 1e-9);  // rotations slerped (equal here)
+}
+
+TEST_F(TrackerTest, LongGapResetsTheHistory) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 3);
+  sut.on_pose(pose_msg("S1", 20, 4, 20.0), t0);
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(s.history_resets, 1u);
+  EXPECT_EQ(s.gaps_bridged, 0u);
+  EXPECT_EQ(s.policy->frames_observed(), 1);
+  EXPECT_EQ(s.frames_in, 4u);
+}
+
+TEST_F(TrackerTest, PublisherRestartResetsTheHistory) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 10, 14);
+  sut.on_pose(pose_msg("S1", 1, 1, 1.0), t0);  // sequence back to 1
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(s.history_resets, 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_OUT_OF_ORDER), 0u);
+  EXPECT_EQ(*s.last_frame_index, 1u);
+}
+
+TEST_F(TrackerTest, PosesBeforeTheFirstSkeletonWaitForItAndAreReplayed) {
+  TrackerOptions o = options();
+  o.pending_frames = 3;
+  SubjectTracker sut(predictor, o);
+  feed(sut, "S1", 1, 4);  // one more than kept
+  EXPECT_EQ(count(*sut.find("S1"), msgs::REJECT_REASON_UNKNOWN_SKELETON), 1u);
+  EXPECT_EQ(sut.find("S1")->frames_in, 0u);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  EXPECT_EQ(sut.find("S1")->frames_in, 3u);
+  EXPECT_EQ(*sut.find("S1")->last_frame_index, 4u);
+}
+
+TEST_F(TrackerTest, PosesOfAnotherOrAWrongSkeletonAreRejectedWithReasons) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  sut.on_pose(pose_msg("S1", 1, 1, 1.0, fake_skeleton(11.0)), t0);
+  EXPECT_EQ(count(*sut.find("S1"), msgs::REJECT_REASON_UNKNOWN_SKELETON), 1u);
+
+  const auto other = fake_skeleton(12.0);  // not the model's
+  sut.on_skeleton(skeleton_msg("S2", 1, other), t0);
+  sut.on_skeleton(skeleton_msg("S2", 1, other), t0);  // latched re-send: not counted again
+  sut.on_pose(pose_msg("S2", 1, 1, 1.0, other), t0);
+  const SubjectState& s2 = *sut.find("S2");
+  EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 2u);
+  EXPECT_NE(s2.rejected.at(msgs::REJECT_REASON_SKELETON_MISMATCH).last_message.find("does not match"),
+            std::string::npos);
+  EXPECT_EQ(s2.frames_in, 0u);
+}
+
+TEST_F(TrackerTest, WrongValueCountAndDecodeFailuresAreCountedOnTheSubject) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  msgs::PoseFrame bad = pose_msg("S1", 1, 1, 1.0);
+  bad.add_rotations_wxyz(1.0);  // 4 J + 1 values
+  sut.on_pose(bad, t0);
+  sut.on_decode_failure(transport::DecodeFailure{transport::DecodeError::kNonFinite, "pose/S1", "NaN"}, t0);
+  sut.on_decode_failure(transport::DecodeFailure{transport::DecodeError::kBadTopic, "??", "bad topic"}, t0);
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_SIZE_MISMATCH), 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_NON_FINITE), 1u);
+  EXPECT_EQ(sut.unattributed().at(msgs::REJECT_REASON_BAD_TOPIC).count, 1u);
+  EXPECT_FALSE(sut.take_notices().empty());
+}
+
+TEST_F(TrackerTest, ABadSubjectDoesNotDisturbTheOthers) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("good"), t0);
+  sut.on_skeleton(skeleton_msg("bad"), t0);
+  for (std::uint64_t f = 1; f <= 4; ++f) {
+    sut.on_pose(pose_msg("good", f, f, static_cast<double>(f)), t0);
+    sut.on_pose(pose_msg("bad", 7, f, 1.0), t0);  // the same frame again and again
+    sut.on_decode_failure(transport::DecodeFailure{transport::DecodeError::kUnparsable, "pose/bad", "junk"}, t0);
+  }
+  auto windows = sut.compute_due();
+  ASSERT_EQ(windows.size(), 1u);
+  EXPECT_EQ(windows[0].subject, "good");
+  EXPECT_EQ(sut.find("good")->frames_in, 4u);
+  EXPECT_TRUE(sut.find("good")->rejected.empty());
+  EXPECT_EQ(count(*sut.find("bad"), msgs::REJECT_REASON_DUPLICATE), 3u);
+}
+
+TEST_F(TrackerTest, DemonstrationSwitchesStyleFromTheNextWindowAndClearReturns) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 2);
+  auto w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].window.style().source(), msgs::STYLE_SOURCE_HISTORY);
+
+  sut.on_style(demo_msg("S1", 1, 3, 100.0), t0);
+  const int encodes = predictor.encodes;
+  sut.on_style(demo_msg("S1", 1, 3, 100.0), t0);  // re-sent: encoded once only
+  EXPECT_EQ(predictor.encodes, encodes);
+  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_DEMONSTRATION);
+  feed(sut, "S1", 3, 4);
+  w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].window.style().source(), msgs::STYLE_SOURCE_DEMONSTRATION);
+  EXPECT_EQ(w[0].window.style().name(), "proud");
+  EXPECT_EQ(w[0].window.style().request_sequence(), 1u);
+  EXPECT_EQ(w[0].window.style().request_publisher_id(), "ui");
+  // b = 100: the first predicted root x is 4 + 100.
+  EXPECT_NEAR(w[0].window.frames().root_positions(0), 104.0, 1e-6);
+  EXPECT_EQ(sut.status(t0).subjects(0).current_style().source(), msgs::STYLE_SOURCE_DEMONSTRATION);
+
+  msgs::StyleDemo clear;
+  *clear.mutable_header() = demo_msg("S1", 2, 3, 0).header();
+  clear.mutable_clear();
+  sut.on_style(clear, t0);
+  feed(sut, "S1", 5, 6);
+  w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].window.style().source(), msgs::STYLE_SOURCE_HISTORY);
+  EXPECT_LT(w[0].window.frames().root_positions(0), 20.0);
+}
+
+TEST_F(TrackerTest, BadDemonstrationsAndUnknownPresetsAreRejectedAndTheStyleKept) {
+  library.add("elderly", Eigen::VectorXf::Constant(1, 7.0f));
+  SubjectTracker sut(predictor, options(), &library);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  sut.on_style(demo_msg("S1", 1, 2, 5.0), t0);  // 2 frames < demo_min 3
+  msgs::StyleDemo preset;
+  *preset.mutable_header() = demo_msg("S1", 2, 3, 0).header();
+  preset.set_preset("nope");
+  sut.on_style(preset, t0);
+  msgs::StyleDemo wrong = demo_msg("S1", 3, 3, 0);
+  wrong.mutable_demonstration()->set_skeleton_id(12345);
+  sut.on_style(wrong, t0);
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_DEMO_TOO_SHORT), 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_UNKNOWN_PRESET), 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_DEMO_SKELETON), 1u);
+  EXPECT_EQ(s.style.source, msgs::STYLE_SOURCE_HISTORY);
+
+  preset.mutable_header()->set_sequence(4);
+  preset.set_preset("elderly");
+  sut.on_style(preset, t0);
+  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_PRESET);
+  feed(sut, "S1", 1, 2);
+  auto w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].window.style().name(), "elderly");
+  EXPECT_NEAR(w[0].window.frames().root_positions(0), 2.0 + 7.0, 1e-6);
+}
+
+TEST_F(TrackerTest, DemonstrationBeforeTheSkeletonWaitsForIt) {
+  SubjectTracker sut(predictor, options());
+  sut.on_style(demo_msg("S1", 1, 3, 3.0), t0);
+  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_HISTORY);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_DEMONSTRATION);
+}
+
+TEST_F(TrackerTest, SilentSubjectIsDroppedAndReported) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  sut.on_skeleton(skeleton_msg("S2"), t0);
+  feed(sut, "S1", 1, 2);
+  sut.on_pose(pose_msg("S2", 1, 1, 1.0), t0 + 900ms);
+  EXPECT_TRUE(sut.expire(t0 + 500ms).empty());
+  const auto dropped = sut.expire(t0 + 1500ms);
+  ASSERT_EQ(dropped.size(), 1u);
+  EXPECT_EQ(dropped[0], "S1");
+  EXPECT_EQ(sut.find("S1"), nullptr);
+  ASSERT_NE(sut.find("S2"), nullptr);
+  const msgs::NodeStatus st = sut.status(t0 + 1500ms);
+  EXPECT_EQ(st.subjects_dropped(), 1u);
+  ASSERT_EQ(st.dropped_subjects_size(), 1);
+  EXPECT_EQ(st.dropped_subjects(0).subject_id(), "S1");
+  EXPECT_EQ(st.dropped_subjects(0).frames_in(), 2u);
+  // It comes back as a new subject when it speaks again.
+  sut.on_skeleton(skeleton_msg("S1", 2), t0 + 2000ms);
+  EXPECT_NE(sut.find("S1"), nullptr);
+}
+
+TEST_F(TrackerTest, StatusCarriesCountersAndLatency) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 2);
+  for (auto& w : sut.compute_due()) sut.record_published(w.subject, std::chrono::microseconds(300), t0);
+  const msgs::NodeStatus st = sut.status(t0);
+  ASSERT_EQ(st.subjects_size(), 1);
+  EXPECT_EQ(st.subjects(0).frames_in(), 2u);
+  EXPECT_EQ(st.subjects(0).windows_out(), 1u);
+  EXPECT_EQ(st.subjects(0).compute_latency().sample_count(), 1u);
+  EXPECT_EQ(st.compute_latency().p50().nanos(), 300000);
+  EXPECT_EQ(st.model_id(), "fake@0");
+}
+
+TEST(InterpolatePose, SlerpsRotationsAndLerpsTheRoot) {
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(6), b = Eigen::VectorXd::Zero(6);
+  b[0] = 2.0;
+  b[4] = 1.0;  // 1 rad about y
+  const Eigen::VectorXd mid = interpolate_pose(a, b, 0.5);
+  EXPECT_NEAR(mid[0], 1.0, 1e-12);
+  EXPECT_NEAR(mid[4], 0.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace stylecast::runtime
