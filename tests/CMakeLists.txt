@@ -30,6 +30,11 @@ if(TARGET test_tools)
 endif()
 stylecast_unit_tests(transport stylecast_transport)
 stylecast_unit_tests(runtime stylecast_runtime)
+stylecast_unit_tests(launch stylecast_launch)
+stylecast_unit_tests(render stylecast_render PkgConfig::CAIRO)  # cairo: reads the PNGs back
+if(TARGET test_render)
+  add_dependencies(test_render stylecast)  # render_cli_test runs build/bin/stylecast render
+endif()
 
 # Python clients decode what the C++ codec writes: python_decode.py runs the writer, then
 # decodes every message type with the protoc-generated modules in build/python.
@@ -79,3 +84,34 @@ add_test(NAME blender_bvh_import
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/blender_bvh_check.sh
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${STYLECAST_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender)
 set_tests_properties(blender_bvh_import PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 600)
+
+# stylecast-node: multi-process tests with build/bin/stylecast-sim feeding the node.
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  add_executable(test_node_integration integration/node/node_integration_test.cpp)
+  target_link_libraries(test_node_integration PRIVATE stylecast_transport stylecast_motion
+                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_include_directories(test_node_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(test_node_integration PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(test_node_integration stylecast-node stylecast-sim)
+  gtest_discover_tests(test_node_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+endif()
+
+# stylecast launch: small launch files of sh/sleep processes (exit codes, signals, nothing left
+# behind), and the Python example against a live simulator + node started by a launch file.
+add_executable(test_launch_integration integration/launch/launch_integration_test.cpp)
+target_link_libraries(test_launch_integration PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+target_include_directories(test_launch_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(test_launch_integration PRIVATE
+  STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+  STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_launch_integration stylecast)  # the demo tests also use stylecast-sim and -node when built
+gtest_discover_tests(test_launch_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+
+add_test(NAME example_python_subscribe
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/launch/python_example_check.sh
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/python ${STYLECAST_DATA_DIR})
+set_tests_properties(example_python_subscribe PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 120)

@@ -15,5 +15,8 @@ void add_train_commands(CLI::App& app);    // stylecast train --config FILE.yaml
 void add_predict_commands(CLI::App& app);  // stylecast predict --model DIR --context FILE ...
 void add_style_eval_commands(CLI::App& app);  // stylecast eval style (after add_eval_commands)
 void add_topic_commands(CLI::App& app);    // stylecast topic list|echo|hz ENDPOINT [TOPIC...]
+void add_score_command(CLI::App& app);     // stylecast topic score --sub EP ... (after add_topic_commands)
+void add_launch_commands(CLI::App& app);   // stylecast launch FILE.yaml [--duration S]
+void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --out FILE.png
 
 }  // namespace stylecast::tools

@@ -1,4 +1,5 @@
 // stylecast eval h36m: the Human3.6M Euler-angle benchmark of PROTOCOLS.md §1.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/eval/h36m_eval.hpp"
 #include "stylecast/model/motion_model.hpp"
+#include "stylecast/render/stick_figure.hpp"
 
 namespace stylecast::tools {
 namespace {
@@ -24,6 +26,7 @@ struct EvalH36mOptions {
   std::vector<int> windows = {data::kSrnnWindowCount, 256};
   std::vector<std::string> actions;
   std::string json_path;
+  std::string plot_path;  // --plot FILE.png: mean error over actions against the horizon
   bool no_reference = false;
   bool quiet = false;
 };
@@ -33,6 +36,32 @@ std::string model_training_data(const model::MotionModel& m) {
   const auto j = nlohmann::json::parse(m.info().training_json, nullptr, false);
   if (j.is_object() && j.contains("data") && j["data"].is_string()) return j["data"].get<std::string>();
   return "(no training summary in model.json)";
+}
+
+/// One curve per table: the per-frame error averaged over the evaluated actions (40..1000 ms).
+void plot_tables(const std::vector<eval::H36mEvalTable>& tables, const std::string& png) {
+  std::vector<render::PlotSeries> series;
+  for (const eval::H36mEvalTable& t : tables) {
+    render::PlotSeries s;
+    s.name = t.method + " (" + std::to_string(t.window_count) + " windows)";
+    for (int k = 0; k < data::kSrnnFutureFrames; ++k) {
+      double sum = 0.0;
+      int n = 0;
+      for (const eval::H36mActionResult& a : t.actions)
+        if (k < a.mean_error.size()) {
+          sum += a.mean_error[k];
+          ++n;
+        }
+      s.x.push_back(1000.0 * data::kH36mFrameTimeS * (k + 1));
+      s.y.push_back(n > 0 ? sum / n : std::nan(""));
+    }
+    series.push_back(std::move(s));
+  }
+  render::PlotOptions options;
+  options.title = "Human3.6M: mean Euler error over actions";
+  options.x_label = "prediction horizon (ms)";
+  options.y_label = "Euler angle error (rad)";
+  render::plot_error_curves(series, options, png);
 }
 
 void run_eval_h36m(const EvalH36mOptions& opt) {
@@ -86,6 +115,7 @@ void run_eval_h36m(const EvalH36mOptions& opt) {
     if (!f || std::fwrite(json.data(), 1, json.size(), f) != json.size() || std::fclose(f) != 0)
       throw InputError(opt.json_path, "cannot write the JSON report");
   }
+  if (!opt.plot_path.empty()) plot_tables(tables, opt.plot_path);
 }
 
 }  // namespace
@@ -123,6 +153,9 @@ void add_eval_commands(CLI::App& app) {
       ->option_text("A[,B]");
   h36m->add_option("--json", opt->json_path, "Also write the tables as JSON to FILE (per-frame errors included)")
       ->option_text("FILE");
+  h36m->add_option("--plot", opt->plot_path,
+                   "Also draw the mean error over actions against the horizon, one curve per table, to FILE.png")
+      ->option_text("FILE.png");
   h36m->add_flag("--no-reference", opt->no_reference, "Leave the published reference rows out of the tables");
   h36m->add_flag("-q,--quiet", opt->quiet, "No progress lines on stderr");
   h36m->callback([opt] { run_eval_h36m(*opt); });

@@ -17,6 +17,9 @@ int main(int argc, char** argv) {
   stylecast::tools::add_predict_commands(app);
   stylecast::tools::add_style_eval_commands(app);
   stylecast::tools::add_topic_commands(app);
+  stylecast::tools::add_score_command(app);
+  stylecast::tools::add_launch_commands(app);
+  stylecast::tools::add_render_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

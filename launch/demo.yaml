@@ -1,0 +1,21 @@
+# The one-command demo: build/bin/stylecast launch launch/demo.yaml [--duration S]
+#
+# stylecast-sim replays Bandai-Namco walking test takes as live pose streams, with a style
+# switch every 5 s (demo-scenario.yaml); stylecast-node predicts every subject's next frames
+# with models/bandai-locomotion, conditioned on the requested style; the live scorer matches
+# each predicted frame with the real one when it arrives and prints, every second and per
+# subject, the position error at 100/200/333 ms ahead next to the zero-velocity guess, and
+# the windows' latency. Ctrl-C stops everything. Format of this file: docs/launch.md.
+description: Bandai-Namco locomotion, style switches every 5 s, live scores
+requires_data: [bandai2]
+processes:
+  - name: sim
+    exec: ${bin}/stylecast-sim
+    args: [--scenario, "${expanded:demo-scenario.yaml}", --pub, "${endpoint:sim}", --status-period, "30"]
+  - name: node
+    exec: ${bin}/stylecast-node
+    args: [--sub, "${endpoint:sim}", --pub, "${endpoint:node}", --model, ../models/bandai-locomotion,
+           --status-period, "5"]
+  - name: score
+    exec: ${bin}/stylecast
+    args: [topic, score, --sub, "${endpoint:sim}", --sub, "${endpoint:node}", --window, "5"]

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# examples/python/subscribe.py against a live stylecast-sim + stylecast-node, all three
+# started by `stylecast launch` (the example is the required process: when it has decoded
+# its windows and exits 0, the launch stops the others and exits 0).
+#   python_example_check.sh BIN_DIR SOURCE_DIR PYTHON_MODULES_DIR DATA_DIR
+# Exit 77 (skipped) when a binary, a Python module, the model or the data is missing.
+set -euo pipefail
+bin=$1 src=$2 pydir=$3 data=${STYLECAST_DATA:-$4}
+absolute() { case "$1" in /*) echo "$1" ;; *) echo "$PWD/$1" ;; esac; }
+bin=$(absolute "$bin") src=$(absolute "$src") pydir=$(absolute "$pydir") data=$(absolute "$data")
+windows=5
+
+skip() { echo "SKIP: $*"; exit 77; }
+for b in stylecast stylecast-sim stylecast-node; do
+  [ -x "$bin/$b" ] || skip "$bin/$b not built"
+done
+/usr/bin/python3 -c 'import zmq, google.protobuf' 2>/dev/null || skip "python3-zmq or python3-protobuf missing"
+[ -f "$pydir/stylecast/msgs/prediction_pb2.py" ] || skip "$pydir has no generated modules (target stylecast_msgs_python)"
+[ -f "$src/models/bandai-locomotion/model.json" ] || skip "no model in $src/models/bandai-locomotion"
+take="$data/bandai2/dataset-2_walk_normal_001.bvh"
+[ -f "$take" ] || skip "motion data not found at $take; run scripts/fetch-data or set STYLECAST_DATA"
+
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cat > "$work/example.yaml" <<EOF
+processes:
+  - name: sim
+    exec: $bin/stylecast-sim
+    args: [--bvh, "$take", --subject, walker, --loop, --pub, "\${endpoint:sim}", --quiet]
+  - name: node
+    exec: $bin/stylecast-node
+    args: [--sub, "\${endpoint:sim}", --pub, "\${endpoint:node}", --model, "$src/models/bandai-locomotion", --quiet]
+  - name: py
+    exec: /usr/bin/python3
+    args: ["$src/examples/python/subscribe.py", "\${endpoint:node}", --count, "$windows", --duration, "40"]
+    env: {PYTHONPATH: "$pydir"}
+EOF
+set +e
+"$bin/stylecast" launch "$work/example.yaml" --duration 60 >"$work/out.txt" 2>"$work/err.txt"
+code=$?
+set -e
+cat "$work/out.txt"
+cat "$work/err.txt" >&2
+[ "$code" -eq 0 ] || { echo "FAIL: stylecast launch exited with $code"; exit 1; }
+got=$(grep -c '^\[py\] window walker first_frame [0-9]* m [0-9]* latency' "$work/out.txt" || true)
+[ "$got" -ge "$windows" ] || { echo "FAIL: the example decoded $got windows, expected $windows"; exit 1; }
+echo "OK: the example decoded $got windows"
