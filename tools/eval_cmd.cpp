@@ -82,8 +82,10 @@ void run_eval_h36m(const EvalH36mOptions& opt) {
     if (motion_model->info().pose_dim() != data::kH36mPoseDim)
       throw InputError(opt.model_dir, "not an H3.6M model (poses of " + std::to_string(motion_model->info().pose_dim()) +
                                           " values, the benchmark needs 99)");
+    // The benchmark is defined on the files' raw values; models speak the project's rotation
+    // convention (pose_vector.hpp), like the node does on the wire.
     predictor = [motion_model](const kinematics::PoseSequence& history, int frames) {
-      return motion_model->predict(history, frames);
+      return data::h36m_from_canonical(motion_model->predict(data::h36m_to_canonical(history), frames));
     };
     method = "model " + std::filesystem::path(opt.model_dir).lexically_normal().filename().string();
     note = "model trained on: " + model_training_data(*motion_model);

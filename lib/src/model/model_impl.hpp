@@ -1,0 +1,81 @@
+#pragma once
+// Torch side of MotionModel, shared by lib/src/model and lib/src/train (private header).
+//
+// Tensor conventions: B batch, T time, D modelled dims, H hidden, Z latent. Poses and
+// velocities are "raw" (pose units of the modelled dims, in the model's canonical frame);
+// the networks see normalised values: (pose - mean) / std and velocity / velocity_std.
+#include <torch/torch.h>
+
+#include <filesystem>
+#include <utility>
+#include <vector>
+
+#include "stylecast/model/motion_model.hpp"
+
+namespace stylecast::model {
+
+/// pi_theta: GRU encoder over the state, GRUCell decoder over one window, linear head that
+/// emits normalised velocities (zero-initialised: an untrained policy is zero-velocity).
+struct PolicyNetImpl : torch::nn::Module {
+  PolicyNetImpl(int dims, int hidden, int latent);
+  torch::nn::GRU encoder{nullptr};
+  torch::nn::GRUCell decoder{nullptr};
+  torch::nn::Linear head{nullptr};
+};
+TORCH_MODULE(PolicyNet);
+
+/// q_phi: GRU over the demonstration, linear head to (mean, log-variance).
+struct BehaviorEncoderImpl : torch::nn::Module {
+  BehaviorEncoderImpl(int dims, int hidden, int latent);
+  torch::nn::GRU gru{nullptr};
+  torch::nn::Linear head{nullptr};
+};
+TORCH_MODULE(BehaviorEncoder);
+
+struct MotionModel::Impl {
+  Impl(ModelInfo info, std::uint64_t seed);
+
+  ModelInfo info;
+  std::filesystem::path source;  // the directory it was loaded from (for messages)
+  int dims = 0;                  // D
+  torch::Tensor mean, std, velocity_std;  // (D)
+  // mutable: forward() of torch modules is non-const, inference on a const model is not a mutation.
+  mutable PolicyNet policy{nullptr};
+  mutable BehaviorEncoder behavior{nullptr};
+
+  /// Named parameters of both networks ("policy.*", "behavior.*"), the weights.pt keys.
+  std::vector<std::pair<std::string, torch::Tensor>> named_parameters() const;
+  std::vector<torch::Tensor> parameters() const;
+
+  // ---- tensor API (training and inference) ----
+  /// (B, T, D) raw poses -> (T, B, 2D) network input: normalised pose ++ normalised velocity.
+  /// The velocity of frame 0 is poses[0] - previous (zero when `previous` is undefined).
+  torch::Tensor features(const torch::Tensor& poses, const torch::Tensor& previous = {}) const;
+  /// (B, L, D) demonstrations (canonicalised to their first frame) -> (mean, logvar), (B, Z).
+  std::pair<torch::Tensor, torch::Tensor> encode_behavior(const torch::Tensor& demo) const;
+  /// (B, T, D) history -> encoder state (1, B, H).
+  torch::Tensor encode_state(const torch::Tensor& history) const;
+  /// Window after window from encoder state h, last pose and last velocity (B, D), b (B, Z):
+  /// (B, frames, D) raw poses. Each window's frames are fed back into the encoder.
+  torch::Tensor rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity, const torch::Tensor& b,
+                        int frames) const;
+  /// rollout() from a history (B, T, D): last velocity = last frame - the one before.
+  torch::Tensor rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames) const;
+
+  // ---- Eigen glue ----
+  /// Canonical-layout poses (T, P) -> modelled dims (T, D) float tensor.
+  torch::Tensor modelled(const PoseSequence& poses) const;
+  /// Canonicalised (when configured) demo, first demo_length frames -> modelled (1, L, D).
+  torch::Tensor demo_tensor(const PoseSequence& demo) const;
+};
+
+struct PolicyState::Data {
+  PoseSequence recent;  // last `history` observed frames, world frame
+  long count = 0;
+  torch::Tensor h;      // (1, 1, H) running encoder state (non-canonicalising models)
+};
+
+/// Checks finite, width and frame count of a pose sequence given to the model.
+void check_poses(const ModelInfo& info, const PoseSequence& poses, const char* what, int min_frames);
+
+}  // namespace stylecast::model

@@ -1,0 +1,514 @@
+// MotionModel: networks, inference, the model directory (model.json + weights.pt).
+// One translation unit on purpose: every TU that includes torch costs ~20 s to compile.
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "model_impl.hpp"
+#include "stylecast/common/error.hpp"
+
+namespace stylecast::model {
+namespace {
+
+using json = nlohmann::json;
+namespace F = torch::nn::functional;
+
+constexpr int kFormatVersion = 1;
+
+torch::Tensor to_tensor(const Eigen::VectorXf& v) {
+  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(v.size())}, torch::kFloat32).clone();
+}
+
+Eigen::VectorXf to_eigen(const torch::Tensor& t) {
+  auto c = t.contiguous().to(torch::kFloat32);
+  Eigen::VectorXf v(c.numel());
+  std::memcpy(v.data(), c.data_ptr<float>(), sizeof(float) * c.numel());
+  return v;
+}
+
+/// out (pre-filled with the last observed pose, double) += the generated displacement from
+/// the last observed pose: float rounding of the input never reaches the output, so a
+/// model that predicts zero velocity returns the last pose exactly.
+void write_displacements(const torch::Tensor& gen, const torch::Tensor& last, const std::vector<int>& dims,
+                         PoseSequence& out) {
+  const torch::Tensor delta = (gen - last.unsqueeze(0)).contiguous();
+  auto a = delta.accessor<float, 2>();
+  for (Eigen::Index f = 0; f < out.rows(); ++f)
+    for (std::size_t i = 0; i < dims.size(); ++i) out(f, dims[i]) += a[f][i];
+}
+
+void validate_info(const ModelInfo& info) {
+  info.skeleton.validate();
+  const auto& n = info.normalisation;
+  const int P = info.pose_dim();
+  const auto D = static_cast<Eigen::Index>(n.dims.size());
+  if (D == 0) throw std::invalid_argument("model: no modelled dimensions");
+  if (n.mean.size() != D || n.std.size() != D || n.velocity_std.size() != D)
+    throw std::invalid_argument("model: normalisation sizes differ from the number of modelled dims");
+  for (Eigen::Index i = 0; i < D; ++i) {
+    if (n.dims[i] < 0 || n.dims[i] >= P || (i > 0 && n.dims[i] <= n.dims[i - 1]))
+      throw std::invalid_argument("model: modelled dims must be ascending indices below " + std::to_string(P));
+    if (!(n.std[i] > 0) || !(n.velocity_std[i] > 0) || !std::isfinite(n.mean[i]))
+      throw std::invalid_argument("model: normalisation std must be positive and finite");
+  }
+  const auto& c = info.config;
+  if (c.hidden < 1 || c.behavior_hidden < 1 || c.latent < 1 || c.history < 2 || c.window < 1 || c.horizon < 1 ||
+      c.demo_length < 2 || c.demo_min < 2)
+    throw std::invalid_argument("model: configuration sizes must be positive (history, demo_length >= 2)");
+  if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
+}
+
+}  // namespace
+
+std::uint64_t skeleton_signature(const kinematics::Skeleton& skeleton) {
+  kinematics::Skeleton s = skeleton;
+  if (s.translation_joint >= 0 && s.translation_joint < s.joint_count())
+    s.offsets[s.translation_joint] = Eigen::Vector3d::Zero();
+  return s.stable_id();
+}
+
+void set_inference_threads(int threads) { torch::set_num_threads(std::max(1, threads)); }
+
+// ---------------------------------------------------------------------------------------
+// Networks
+
+PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent) {
+  encoder = register_module("encoder", torch::nn::GRU(torch::nn::GRUOptions(2 * dims, hidden)));
+  decoder = register_module("decoder", torch::nn::GRUCell(torch::nn::GRUCellOptions(2 * dims + latent, hidden)));
+  head = register_module("head", torch::nn::Linear(hidden, dims));
+  torch::NoGradGuard no_grad;
+  head->weight.zero_();
+  head->bias.zero_();
+}
+
+BehaviorEncoderImpl::BehaviorEncoderImpl(int dims, int hidden, int latent) {
+  gru = register_module("gru", torch::nn::GRU(torch::nn::GRUOptions(2 * dims, hidden)));
+  head = register_module("head", torch::nn::Linear(hidden, 2 * latent));
+}
+
+MotionModel::Impl::Impl(ModelInfo info_in, std::uint64_t seed) : info(std::move(info_in)) {
+  validate_info(info);
+  dims = static_cast<int>(info.normalisation.dims.size());
+  mean = to_tensor(info.normalisation.mean);
+  std = to_tensor(info.normalisation.std);
+  velocity_std = to_tensor(info.normalisation.velocity_std);
+  torch::manual_seed(seed);
+  policy = PolicyNet(dims, info.config.hidden, info.config.latent);
+  behavior = BehaviorEncoder(dims, info.config.behavior_hidden, info.config.latent);
+}
+
+std::vector<std::pair<std::string, torch::Tensor>> MotionModel::Impl::named_parameters() const {
+  std::vector<std::pair<std::string, torch::Tensor>> out;
+  for (const auto& p : policy->named_parameters()) out.emplace_back("policy." + p.key(), p.value());
+  for (const auto& p : behavior->named_parameters()) out.emplace_back("behavior." + p.key(), p.value());
+  return out;
+}
+
+std::vector<torch::Tensor> MotionModel::Impl::parameters() const {
+  std::vector<torch::Tensor> out;
+  for (auto& [name, t] : named_parameters()) out.push_back(t);
+  return out;
+}
+
+torch::Tensor MotionModel::Impl::features(const torch::Tensor& poses, const torch::Tensor& previous) const {
+  using torch::indexing::Slice;
+  torch::Tensor prev = previous.defined() ? previous.unsqueeze(1) : poses.index({Slice(), Slice(0, 1)});
+  torch::Tensor shifted = torch::cat({prev, poses.index({Slice(), Slice(0, -1)})}, 1);
+  torch::Tensor vel = (poses - shifted) / velocity_std;
+  torch::Tensor x = torch::cat({(poses - mean) / std, vel}, 2);  // (B, T, 2D)
+  return x.transpose(0, 1).contiguous();
+}
+
+std::pair<torch::Tensor, torch::Tensor> MotionModel::Impl::encode_behavior(const torch::Tensor& demo) const {
+  auto out = behavior->gru->forward(features(demo));
+  torch::Tensor h = std::get<1>(out).squeeze(0);  // (B, Hb)
+  torch::Tensor stats = behavior->head->forward(h);
+  auto parts = stats.chunk(2, 1);
+  return {parts[0], parts[1].clamp(-10.0, 5.0)};
+}
+
+torch::Tensor MotionModel::Impl::encode_state(const torch::Tensor& history) const {
+  const long B = history.size(0);
+  torch::Tensor h0 = torch::zeros({1, B, info.config.hidden});
+  return std::get<1>(policy->encoder->forward(features(history), h0));
+}
+
+torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity,
+                                         const torch::Tensor& b, int frames) const {
+  const int m = info.config.window;
+  std::vector<torch::Tensor> out;
+  for (int done = 0; done < frames; done += m) {
+    torch::Tensor hd = h.squeeze(0);
+    torch::Tensor window_start = pose;
+    std::vector<torch::Tensor> window;
+    for (int k = 0; k < m; ++k) {
+      torch::Tensor x = torch::cat({(pose - mean) / std, velocity / velocity_std, b}, 1);
+      hd = policy->decoder->forward(x, hd);
+      velocity = policy->head->forward(hd) * velocity_std;
+      pose = pose + velocity;
+      window.push_back(pose);
+    }
+    torch::Tensor w = torch::stack(window, 1);  // (B, m, D)
+    out.push_back(w);
+    if (done + m < frames) h = std::get<1>(policy->encoder->forward(features(w, window_start), h));
+  }
+  return torch::cat(out, 1).narrow(1, 0, frames);
+}
+
+torch::Tensor MotionModel::Impl::rollout_from(const torch::Tensor& history, const torch::Tensor& b,
+                                              int frames) const {
+  const long T = history.size(1);
+  torch::Tensor last = history.select(1, T - 1);
+  torch::Tensor velocity = T > 1 ? last - history.select(1, T - 2) : torch::zeros_like(last);
+  return rollout(encode_state(history), last, velocity, b, frames);
+}
+
+torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {
+  const auto& d = info.normalisation.dims;
+  torch::Tensor t = torch::empty({static_cast<long>(poses.rows()), dims}, torch::kFloat32);
+  auto a = t.accessor<float, 2>();
+  for (Eigen::Index f = 0; f < poses.rows(); ++f)
+    for (int i = 0; i < dims; ++i) a[f][i] = static_cast<float>(poses(f, d[i]));
+  return t;
+}
+
+torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const {
+  const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info.config.demo_length);
+  PoseSequence demo = demo_in.topRows(L);
+  if (info.config.canonicalise)
+    demo = kinematics::canonicalise(info.skeleton, demo, kinematics::canonical_frame(info.skeleton, demo.row(0)));
+  return modelled(demo).unsqueeze(0);
+}
+
+void check_poses(const ModelInfo& info, const PoseSequence& poses, const char* what, int min_frames) {
+  if (poses.cols() != info.pose_dim())
+    throw std::invalid_argument(std::string(what) + ": poses have " + std::to_string(poses.cols()) +
+                                " values, the model's skeleton needs " + std::to_string(info.pose_dim()));
+  if (poses.rows() < min_frames)
+    throw std::invalid_argument(std::string(what) + ": needs at least " + std::to_string(min_frames) + " frames, got " +
+                                std::to_string(poses.rows()));
+  if (!poses.allFinite()) throw std::invalid_argument(std::string(what) + ": poses are not finite");
+}
+
+// ---------------------------------------------------------------------------------------
+// PolicyState
+
+PolicyState::PolicyState() : data_(std::make_unique<Data>()) {}
+PolicyState::~PolicyState() = default;
+PolicyState::PolicyState(const PolicyState& other) : data_(std::make_unique<Data>(*other.data_)) {
+  if (data_->h.defined()) data_->h = data_->h.clone();
+}
+PolicyState& PolicyState::operator=(const PolicyState& other) {
+  if (this != &other) *this = PolicyState(other);
+  return *this;
+}
+PolicyState::PolicyState(PolicyState&&) noexcept = default;
+PolicyState& PolicyState::operator=(PolicyState&&) noexcept = default;
+long PolicyState::frames_observed() const { return data_->count; }
+const PoseSequence& PolicyState::recent_frames() const { return data_->recent; }
+PolicyState::Data& PolicyState::data() { return *data_; }
+const PolicyState::Data& PolicyState::data() const { return *data_; }
+
+// ---------------------------------------------------------------------------------------
+// MotionModel
+
+MotionModel::MotionModel(ModelInfo info, std::uint64_t seed) : impl_(std::make_unique<Impl>(std::move(info), seed)) {}
+MotionModel::MotionModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+MotionModel::~MotionModel() = default;
+MotionModel::MotionModel(MotionModel&&) noexcept = default;
+MotionModel& MotionModel::operator=(MotionModel&&) noexcept = default;
+
+const ModelInfo& MotionModel::info() const { return impl_->info; }
+MotionModel::Impl& MotionModel::impl() { return *impl_; }
+const MotionModel::Impl& MotionModel::impl() const { return *impl_; }
+
+long MotionModel::parameter_count() const {
+  long n = 0;
+  for (const auto& t : impl_->parameters()) n += t.numel();
+  return n;
+}
+
+void MotionModel::check_skeleton(const kinematics::Skeleton& skeleton, const std::string& source) const {
+  const auto& mine = impl_->info.skeleton;
+  if (skeleton_signature(skeleton) == skeleton_signature(mine)) return;
+  const std::string model = impl_->source.empty() ? std::string("model") : impl_->source.string();
+  std::ostringstream os;
+  os << "skeleton does not match the model " << model << " (" << skeleton.joint_count() << " joints";
+  if (skeleton.joint_count() > 0) os << ", root " << skeleton.joint_names[0];
+  os << " vs the model's " << mine.joint_count() << " joints, root " << mine.joint_names[0] << ")";
+  throw InputError(source, os.str());
+}
+
+Eigen::VectorXf MotionModel::encode_behavior(const PoseSequence& demo) const {
+  check_poses(impl_->info, demo, "encode_behavior", 2);
+  torch::NoGradGuard no_grad;
+  return to_eigen(impl_->encode_behavior(impl_->demo_tensor(demo)).first.squeeze(0));
+}
+
+PoseSequence MotionModel::rollout(const PoseSequence& history_in, const Eigen::VectorXf& b, int frames) const {
+  const auto& info = impl_->info;
+  check_poses(info, history_in, "rollout", 1);
+  if (b.size() != info.config.latent)
+    throw std::invalid_argument("rollout: b has " + std::to_string(b.size()) + " values, the model's latent is " +
+                                std::to_string(info.config.latent));
+  if (frames < 0) throw std::invalid_argument("rollout: negative frame count");
+  const Eigen::Index T = std::min<Eigen::Index>(history_in.rows(), info.config.history);
+  PoseSequence history = history_in.bottomRows(T);
+  kinematics::CanonicalFrame frame;
+  if (info.config.canonicalise) {
+    frame = kinematics::canonical_frame(info.skeleton, history.row(T - 1));
+    history = kinematics::canonicalise(info.skeleton, history, frame);
+  }
+  PoseSequence out(frames, info.pose_dim());
+  for (int f = 0; f < frames; ++f) out.row(f) = history.row(T - 1);
+  if (frames == 0) return out;
+  {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor x = impl_->modelled(history);
+    torch::Tensor gen = impl_->rollout_from(x.unsqueeze(0), to_tensor(b).unsqueeze(0), frames).squeeze(0);
+    write_displacements(gen, x[T - 1], info.normalisation.dims, out);
+  }
+  if (info.config.canonicalise) out = kinematics::decanonicalise(info.skeleton, out, frame);
+  return out;
+}
+
+PoseSequence MotionModel::predict(const PoseSequence& history, int frames) const {
+  check_poses(impl_->info, history, "predict", 1);
+  if (history.rows() < 2) return rollout(history, Eigen::VectorXf::Zero(impl_->info.config.latent), frames);
+  return rollout(history, encode_behavior(history), frames);
+}
+
+PoseSequence MotionModel::generate(const PoseSequence& initial, const PoseSequence& demo, int frames) const {
+  return rollout(initial, encode_behavior(demo), frames);
+}
+
+PolicyState MotionModel::new_state() const {
+  PolicyState s;
+  s.data().recent.resize(0, impl_->info.pose_dim());
+  if (!impl_->info.config.canonicalise) s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
+  return s;
+}
+
+void MotionModel::observe(PolicyState& state, const Eigen::Ref<const Eigen::VectorXd>& pose) const {
+  const auto& info = impl_->info;
+  if (pose.size() != info.pose_dim())
+    throw std::invalid_argument("observe: pose has " + std::to_string(pose.size()) + " values, the model needs " +
+                                std::to_string(info.pose_dim()));
+  if (!pose.allFinite()) throw std::invalid_argument("observe: pose is not finite");
+  auto& d = state.data();
+  if (d.recent.cols() != info.pose_dim()) d = new_state().data();
+  const Eigen::Index n = d.recent.rows();
+  if (!info.config.canonicalise) {
+    torch::NoGradGuard no_grad;
+    PoseSequence row = pose.transpose();
+    torch::Tensor cur = impl_->modelled(row).unsqueeze(0);  // (1, 1, D)
+    torch::Tensor prev = n > 0 ? impl_->modelled(d.recent.bottomRows(1)) : torch::Tensor();  // (1, D)
+    d.h = std::get<1>(impl_->policy->encoder->forward(impl_->features(cur, prev), d.h));
+  }
+  if (n < info.config.history) {
+    d.recent.conservativeResize(n + 1, Eigen::NoChange);
+  } else {
+    PoseSequence shifted = d.recent.bottomRows(n - 1);
+    d.recent.topRows(n - 1) = shifted;
+  }
+  d.recent.row(d.recent.rows() - 1) = pose.transpose();
+  ++d.count;
+}
+
+PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorXf& b, int frames) const {
+  const auto& info = impl_->info;
+  const auto& d = state.data();
+  if (d.count < 1) throw std::invalid_argument("rollout: the state has observed no frame");
+  if (info.config.canonicalise || !d.h.defined()) return rollout(d.recent, b, frames);
+  if (b.size() != info.config.latent) throw std::invalid_argument("rollout: b has the wrong size");
+  const Eigen::Index T = d.recent.rows();
+  PoseSequence out(frames, info.pose_dim());
+  for (int f = 0; f < frames; ++f) out.row(f) = d.recent.row(T - 1);
+  if (frames == 0) return out;
+  torch::NoGradGuard no_grad;
+  torch::Tensor last2 = impl_->modelled(d.recent.bottomRows(std::min<Eigen::Index>(T, 2)));
+  torch::Tensor last = last2[last2.size(0) - 1].unsqueeze(0);
+  torch::Tensor vel = T > 1 ? last - last2[0].unsqueeze(0) : torch::zeros_like(last);
+  torch::Tensor gen = impl_->rollout(d.h, last, vel, to_tensor(b).unsqueeze(0), frames).squeeze(0);
+  write_displacements(gen, last.squeeze(0), info.normalisation.dims, out);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// Model directory
+
+namespace {
+
+json vec_json(const Eigen::VectorXf& v) { return std::vector<float>(v.data(), v.data() + v.size()); }
+
+Eigen::VectorXf json_vec(const json& j) {
+  const auto v = j.get<std::vector<float>>();
+  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+json skeleton_json(const kinematics::Skeleton& s) {
+  json joints = json::array();
+  for (int j = 0; j < s.joint_count(); ++j) {
+    json joint{{"name", s.joint_names[j]},
+               {"parent", s.parents[j]},
+               {"offset", {s.offsets[j].x(), s.offsets[j].y(), s.offsets[j].z()}},
+               {"rotation_order", kinematics::to_string(s.rotation_orders[j])}};
+    if (s.end_sites[j]) joint["end_site"] = {s.end_sites[j]->x(), s.end_sites[j]->y(), s.end_sites[j]->z()};
+    joints.push_back(joint);
+  }
+  return {{"joints", joints},
+          {"translation_joint", s.translation_joint},
+          {"up_axis", s.up_axis},
+          {"length_unit", s.length_unit},
+          {"stable_id", std::to_string(s.stable_id())}};
+}
+
+kinematics::Skeleton json_skeleton(const json& j) {
+  kinematics::Skeleton s;
+  for (const auto& joint : j.at("joints")) {
+    s.joint_names.push_back(joint.at("name").get<std::string>());
+    s.parents.push_back(joint.at("parent").get<int>());
+    const auto o = joint.at("offset").get<std::vector<double>>();
+    if (o.size() != 3) throw std::invalid_argument("offset of " + s.joint_names.back() + " needs 3 values");
+    s.offsets.emplace_back(o[0], o[1], o[2]);
+    const auto order = kinematics::parse_euler_order(joint.at("rotation_order").get<std::string>());
+    if (!order) throw std::invalid_argument("bad rotation order of " + s.joint_names.back());
+    s.rotation_orders.push_back(*order);
+    if (joint.contains("end_site")) {
+      const auto e = joint.at("end_site").get<std::vector<double>>();
+      if (e.size() != 3) throw std::invalid_argument("end site of " + s.joint_names.back() + " needs 3 values");
+      s.end_sites.emplace_back(Eigen::Vector3d(e[0], e[1], e[2]));
+    } else {
+      s.end_sites.emplace_back(std::nullopt);
+    }
+  }
+  s.translation_joint = j.at("translation_joint").get<int>();
+  s.up_axis = j.at("up_axis").get<int>();
+  s.length_unit = j.at("length_unit").get<std::string>();
+  s.validate();
+  return s;
+}
+
+json config_json(const ModelConfig& c) {
+  return {{"hidden", c.hidden},           {"behavior_hidden", c.behavior_hidden},
+          {"latent", c.latent},           {"history", c.history},
+          {"window", c.window},           {"horizon", c.horizon},
+          {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
+          {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global}};
+}
+
+ModelConfig json_config(const json& j) {
+  ModelConfig c;
+  c.hidden = j.at("hidden").get<int>();
+  c.behavior_hidden = j.at("behavior_hidden").get<int>();
+  c.latent = j.at("latent").get<int>();
+  c.history = j.at("history").get<int>();
+  c.window = j.at("window").get<int>();
+  c.horizon = j.at("horizon").get<int>();
+  c.demo_length = j.at("demo_length").get<int>();
+  c.demo_min = j.at("demo_min").get<int>();
+  c.canonicalise = j.at("canonicalise").get<bool>();
+  c.drop_global = j.at("drop_global").get<bool>();
+  return c;
+}
+
+}  // namespace
+
+void MotionModel::save(const std::filesystem::path& dir) const {
+  const auto& info = impl_->info;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string(), "cannot create the model directory: " + ec.message());
+  json j{{"format", "stylecast-motion-model"},
+         {"format_version", kFormatVersion},
+         {"frame_time_s", info.frame_time_s},
+         {"skeleton", skeleton_json(info.skeleton)},
+         {"config", config_json(info.config)},
+         {"parameters", parameter_count()},
+         {"normalisation",
+          {{"dims", info.normalisation.dims},
+           {"mean", vec_json(info.normalisation.mean)},
+           {"std", vec_json(info.normalisation.std)},
+           {"velocity_std", vec_json(info.normalisation.velocity_std)}}}};
+  try {
+    j["training"] = json::parse(info.training_json);
+  } catch (const json::exception&) {
+    j["training"] = info.training_json;
+  }
+  // Write to temporary names first so that an interrupted save never leaves a torn model.
+  const auto json_path = dir / "model.json", weights_path = dir / "weights.pt";
+  {
+    std::ofstream os(dir / "model.json.tmp");
+    os << j.dump(2) << "\n";
+    if (!os) throw InputError(json_path.string(), "cannot write");
+  }
+  try {
+    torch::serialize::OutputArchive archive;
+    for (const auto& [name, t] : impl_->named_parameters()) archive.write(name, t.detach());
+    archive.save_to((dir / "weights.pt.tmp").string());
+  } catch (const c10::Error& e) {
+    throw InputError(weights_path.string(), std::string("cannot write: ") + e.what_without_backtrace());
+  }
+  std::filesystem::rename(dir / "model.json.tmp", json_path, ec);
+  if (!ec) std::filesystem::rename(dir / "weights.pt.tmp", weights_path, ec);
+  if (ec) throw InputError(dir.string(), "cannot move the model files into place: " + ec.message());
+}
+
+MotionModel MotionModel::load(const std::filesystem::path& dir) {
+  const auto json_path = dir / "model.json", weights_path = dir / "weights.pt";
+  if (!std::filesystem::is_directory(dir)) throw InputError(dir.string(), "model directory not found");
+  std::ifstream is(json_path);
+  if (!is) throw InputError(json_path.string(), "cannot open (a model directory holds model.json and weights.pt)");
+  ModelInfo info;
+  try {
+    const json j = json::parse(is);
+    if (j.value("format", "") != "stylecast-motion-model")
+      throw std::invalid_argument("not a stylecast model (\"format\" is not \"stylecast-motion-model\")");
+    info.format_version = j.at("format_version").get<int>();
+    if (info.format_version != kFormatVersion)
+      throw std::invalid_argument("format version " + std::to_string(info.format_version) + ", this build reads " +
+                                  std::to_string(kFormatVersion));
+    info.frame_time_s = j.at("frame_time_s").get<double>();
+    info.skeleton = json_skeleton(j.at("skeleton"));
+    if (j.at("skeleton").contains("stable_id") &&
+        j.at("skeleton").at("stable_id").get<std::string>() != std::to_string(info.skeleton.stable_id()))
+      throw std::invalid_argument("skeleton stable_id does not match its joints (edited or corrupt)");
+    info.config = json_config(j.at("config"));
+    const auto& n = j.at("normalisation");
+    info.normalisation.dims = n.at("dims").get<std::vector<int>>();
+    info.normalisation.mean = json_vec(n.at("mean"));
+    info.normalisation.std = json_vec(n.at("std"));
+    info.normalisation.velocity_std = json_vec(n.at("velocity_std"));
+    info.training_json = j.contains("training") ? j.at("training").dump() : "{}";
+    validate_info(info);
+  } catch (const json::exception& e) {
+    throw InputError(json_path.string(), std::string("corrupt model metadata: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(json_path.string(), std::string("invalid model metadata: ") + e.what());
+  }
+  auto impl = std::make_unique<Impl>(std::move(info), 1);
+  impl->source = dir;
+  if (!std::filesystem::exists(weights_path)) throw InputError(weights_path.string(), "weights file not found");
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(weights_path.string());
+    torch::NoGradGuard no_grad;
+    for (auto& [name, t] : impl->named_parameters()) {
+      torch::Tensor v;
+      if (!archive.try_read(name, v)) throw InputError(weights_path.string(), "missing parameter " + name);
+      if (v.sizes() != t.sizes()) {
+        std::ostringstream os;
+        os << "parameter " << name << " has shape " << v.sizes() << ", model.json implies " << t.sizes();
+        throw InputError(weights_path.string(), os.str());
+      }
+      t.copy_(v);
+    }
+  } catch (const c10::Error& e) {
+    throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what_without_backtrace());
+  }
+  return MotionModel(std::move(impl));
+}
+
+}  // namespace stylecast::model

@@ -1,0 +1,470 @@
+// The training loop: sampling, losses, Adam, validation, checkpoints, progress.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "../model/model_impl.hpp"
+#include "stylecast/common/error.hpp"
+#include "stylecast/train/trainer.hpp"
+
+namespace stylecast::train {
+namespace {
+
+using json = nlohmann::json;
+using model::MotionModel;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_sigint(int) { g_interrupted = true; }
+
+// ---------------------------------------------------------------------------------------
+// Normalisation statistics over the training data (in the model's canonical frame)
+
+model::Normalisation compute_normalisation(const TrainerConfig& cfg, const TrainingData& data) {
+  const auto& mc = cfg.model;
+  const int P = kinematics::pose_dim(data.skeleton.joint_count());
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(P), sq = Eigen::VectorXd::Zero(P), vsq = Eigen::VectorXd::Zero(P);
+  double n = 0, nv = 0;
+  auto add = [&](const kinematics::PoseSequence& poses) {
+    for (Eigen::Index f = 0; f < poses.rows(); ++f) {
+      const Eigen::VectorXd p = poses.row(f).transpose();
+      sum += p;
+      sq += p.cwiseAbs2();
+      n += 1;
+      if (f > 0) {
+        vsq += (p - poses.row(f - 1).transpose()).cwiseAbs2();
+        nv += 1;
+      }
+    }
+  };
+  if (!mc.canonicalise) {
+    for (const auto& t : data.train) add(t.poses);
+  } else {
+    // Windows canonicalised to their last history frame, as the policy sees them.
+    std::mt19937_64 rng(cfg.train.seed + 17);
+    const int W = mc.history + mc.horizon;
+    for (const auto& t : data.train) {
+      const int T = static_cast<int>(t.poses.rows());
+      const int count = std::max(1, T / W * 2);
+      for (int i = 0; i < count; ++i) {
+        const int s = std::uniform_int_distribution<int>(0, T - W)(rng);
+        const kinematics::PoseSequence w = t.poses.middleRows(s, W);
+        add(kinematics::canonicalise(data.skeleton, w,
+                                     kinematics::canonical_frame(data.skeleton, w.row(mc.history - 1))));
+      }
+    }
+  }
+  const Eigen::VectorXd mean = sum / n;
+  const Eigen::VectorXd stdv = (sq / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  const Eigen::VectorXd vstd = (vsq / std::max(nv, 1.0)).cwiseSqrt();
+  model::Normalisation norm;
+  std::vector<float> m, s, v;
+  for (int i = 0; i < P; ++i) {
+    if (mc.drop_global && i < 6) continue;
+    if (stdv[i] < 1e-4) continue;  // no variance: held at the last observed value
+    norm.dims.push_back(i);
+    m.push_back(static_cast<float>(mean[i]));
+    // Floors keep nearly constant dims from dominating a loss in normalised space.
+    s.push_back(static_cast<float>(std::max(stdv[i], 1e-2)));
+    v.push_back(static_cast<float>(std::max(vstd[i], 1e-3)));
+  }
+  norm.mean = Eigen::Map<Eigen::VectorXf>(m.data(), m.size());
+  norm.std = Eigen::Map<Eigen::VectorXf>(s.data(), s.size());
+  norm.velocity_std = Eigen::Map<Eigen::VectorXf>(v.data(), v.size());
+  return norm;
+}
+
+// ---------------------------------------------------------------------------------------
+// Self-supervised samples
+
+struct Batch {
+  torch::Tensor history, target, demo;  // (B, H, D), (B, F, D), (B, L, D)
+  torch::Tensor eps;                    // (B, Z) reparameterisation noise
+};
+
+class Sampler {
+ public:
+  Sampler(const TrainerConfig& cfg, const TrainingData& data, const std::vector<TrainingTake>& takes,
+          const model::Normalisation& norm)
+      : cfg_(cfg), data_(data), takes_(takes), dims_(norm.dims) {
+    const int W = cfg.model.history + cfg.model.horizon;
+    std::vector<double> weights;
+    for (const auto& t : takes) weights.push_back(std::max<double>(0, static_cast<double>(t.poses.rows()) - W + 1));
+    pick_ = std::discrete_distribution<int>(weights.begin(), weights.end());
+  }
+
+  Batch sample(std::mt19937_64& rng, int B, int demo_frames) {
+    const auto& mc = cfg_.model;
+    const int H = mc.history, F = mc.horizon, L = demo_frames, D = static_cast<int>(dims_.size());
+    Batch b;
+    b.history = torch::empty({B, H, D});
+    b.target = torch::empty({B, F, D});
+    b.demo = torch::empty({B, L, D});
+    b.eps = torch::empty({B, mc.latent});
+    auto ah = b.history.accessor<float, 3>(), at = b.target.accessor<float, 3>(), ad = b.demo.accessor<float, 3>();
+    auto ae = b.eps.accessor<float, 2>();
+    for (int i = 0; i < B; ++i) {
+      for (int attempt = 0;; ++attempt) {
+        const auto& take = takes_[pick_(rng)];
+        const int T = static_cast<int>(take.poses.rows());
+        const int s = std::uniform_int_distribution<int>(0, T - H - F)(rng);
+        // Demonstration: L frames of the same take, disjoint from the target frames [s+H, s+H+F).
+        const int before = s + H - L + 1;  // starts 0 .. s+H-L
+        const int after = T - L - (s + H + F) + 1;  // starts s+H+F .. T-L
+        const int choices = std::max(0, before) + std::max(0, after);
+        if (choices == 0) {
+          if (attempt > 1000) throw std::runtime_error("sampler: no take fits the demonstration length");
+          continue;
+        }
+        int d = std::uniform_int_distribution<int>(0, choices - 1)(rng);
+        if (d >= std::max(0, before)) d = s + H + F + (d - std::max(0, before));
+        kinematics::PoseSequence window = take.poses.middleRows(s, H + F);
+        kinematics::PoseSequence demo = take.poses.middleRows(d, L);
+        if (mc.canonicalise) {
+          window = kinematics::canonicalise(data_.skeleton, window,
+                                            kinematics::canonical_frame(data_.skeleton, window.row(H - 1)));
+          demo = kinematics::canonicalise(data_.skeleton, demo, kinematics::canonical_frame(data_.skeleton, demo.row(0)));
+        }
+        for (int k = 0; k < D; ++k) {
+          const int c = dims_[k];
+          for (int f = 0; f < H; ++f) ah[i][f][k] = static_cast<float>(window(f, c));
+          for (int f = 0; f < F; ++f) at[i][f][k] = static_cast<float>(window(H + f, c));
+          for (int f = 0; f < L; ++f) ad[i][f][k] = static_cast<float>(demo(f, c));
+        }
+        break;
+      }
+      std::normal_distribution<float> normal;
+      for (int z = 0; z < mc.latent; ++z) ae[i][z] = normal(rng);
+    }
+    return b;
+  }
+
+ private:
+  const TrainerConfig& cfg_;
+  const TrainingData& data_;
+  const std::vector<TrainingTake>& takes_;
+  std::vector<int> dims_;
+  std::discrete_distribution<int> pick_;
+};
+
+// ---------------------------------------------------------------------------------------
+// Losses
+
+struct Losses {
+  torch::Tensor total, bc, info, kl;
+};
+
+/// L_BC: L1 between generated and expert poses in normalised space over the rolled-out
+/// horizon. L_info (fixed variance): || sg(b) - mu_phi(generated) ||^2 for the rollout under
+/// the sample's own b and for one under another take's b (Eq. 3's b ~ p(b) line); or, with
+/// `contrastive`, the same likelihood normalised over the batch (an InfoNCE bound).
+Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lambda_info, double beta_kl,
+                      bool train, bool contrastive = false) {
+  const auto& mc = m.info.config;
+  const int F = mc.horizon;
+  const int rolled = (F + mc.window - 1) / mc.window * mc.window;
+  auto [mu, logvar] = m.encode_behavior(batch.demo);
+  torch::Tensor b = train ? mu + torch::exp(0.5 * logvar) * batch.eps : mu;
+  torch::Tensor h = m.encode_state(batch.history);
+  const long H = batch.history.size(1);
+  torch::Tensor last = batch.history.select(1, H - 1);
+  torch::Tensor vel = last - batch.history.select(1, H - 2);
+  torch::Tensor gen = m.rollout(h, last, vel, b, rolled);
+  Losses out;
+  out.bc = ((gen.narrow(1, 0, F) - batch.target).abs() / m.std).mean();
+  out.kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(1).mean();
+  out.info = torch::zeros({});
+  if (train && lambda_info > 0) {
+    if (contrastive) {
+      // -log q(b | generated) with the same fixed-variance Gaussian, normalised over the
+      // batch's latents: generation i must be nearer its own b than the others'. Collapsing
+      // every b to one point no longer helps, so b is not detached.
+      const long B = b.size(0);
+      torch::Tensor b_other = b.roll(1, 0);
+      torch::Tensor gen_other = m.rollout(h, last, vel, b_other, rolled);
+      torch::Tensor mu_other = m.encode_behavior(gen_other).first;
+      torch::Tensor mu_own = m.encode_behavior(gen).first;
+      torch::Tensor labels = torch::arange(B, torch::kLong);
+      auto nce = [&](const torch::Tensor& mu_gen, const torch::Tensor& targets) {
+        torch::Tensor d2 = (mu_gen.unsqueeze(1) - targets.unsqueeze(0)).pow(2).sum(2);  // (B, B)
+        return torch::nn::functional::cross_entropy(-0.5 * d2, labels);
+      };
+      out.info = 0.5 * (nce(mu_other, b_other) + nce(mu_own, b));
+    } else {
+      torch::Tensor b_other = b.roll(1, 0).detach();
+      torch::Tensor gen_other = m.rollout(h, last, vel, b_other, rolled);
+      torch::Tensor mu_other = m.encode_behavior(gen_other).first;
+      torch::Tensor mu_own = m.encode_behavior(gen).first;
+      out.info = 0.5 * ((mu_other - b_other).pow(2).mean() + (mu_own - b.detach()).pow(2).mean());
+    }
+  }
+  out.total = out.bc + lambda_info * out.info + beta_kl * out.kl;
+  return out;
+}
+
+double learning_rate(const TrainConfig& t, int step) {
+  if (t.lr_decay == "none") return t.lr;
+  if (t.lr_decay == "step") return t.lr * std::pow(t.lr_final, step / std::max(1, t.lr_step_every));
+  const double progress = std::min(1.0, static_cast<double>(step) / std::max(1, t.steps));
+  return t.lr * (t.lr_final + (1.0 - t.lr_final) * 0.5 * (1.0 + std::cos(M_PI * progress)));
+}
+
+std::string format_duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long v = std::lround(s);
+  char buf[32];
+  if (v >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", v / 3600, (v / 60) % 60, v % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%02ld:%02ld", v / 60, v % 60);
+  return buf;
+}
+
+struct CheckpointState {
+  int step = 0;
+  double best_val = INFINITY;
+  int best_step = 0;
+  double elapsed_s = 0;
+  std::string rng;
+};
+
+void save_checkpoint(const std::filesystem::path& dir, const MotionModel& model, torch::optim::Adam& opt,
+                     const CheckpointState& st) {
+  model.save(dir / "model");
+  torch::save(opt, (dir / "optimizer.pt.tmp").string());
+  std::filesystem::rename(dir / "optimizer.pt.tmp", dir / "optimizer.pt");
+  json j{{"step", st.step}, {"best_val", st.best_val}, {"best_step", st.best_step},
+         {"elapsed_s", st.elapsed_s}, {"rng", st.rng}};
+  {
+    std::ofstream os(dir / "state.json.tmp");
+    os << j.dump(2) << "\n";
+    if (!os) throw InputError((dir / "state.json").string(), "cannot write");
+  }
+  std::filesystem::rename(dir / "state.json.tmp", dir / "state.json");
+}
+
+}  // namespace
+
+TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std::filesystem::path& out_dir,
+                  const TrainOptions& options) {
+  const auto& tc = cfg.train;
+  std::ostream null_stream(nullptr);
+  std::ostream& log = options.progress ? *options.progress : null_stream;
+  torch::set_num_threads(tc.threads);
+  const std::filesystem::path ckpt_dir = tc.checkpoint_dir.empty() ? out_dir / "checkpoint" : tc.checkpoint_dir;
+  std::filesystem::create_directories(out_dir);
+  std::filesystem::create_directories(ckpt_dir);
+
+  // The model: fresh, or the checkpoint's (whose normalisation then wins).
+  CheckpointState st;
+  std::mt19937_64 rng(tc.seed);
+  std::unique_ptr<MotionModel> model;
+  const bool resuming = options.resume && std::filesystem::exists(ckpt_dir / "state.json");
+  if (options.resume && !resuming) log << "no checkpoint in " << ckpt_dir.string() << ": starting fresh\n";
+  if (resuming) {
+    model = std::make_unique<MotionModel>(MotionModel::load(ckpt_dir / "model"));
+    std::ifstream is(ckpt_dir / "state.json");
+    try {
+      const json j = json::parse(is);
+      st.step = j.at("step").get<int>();
+      st.best_val = j.at("best_val").is_number() ? j.at("best_val").get<double>() : INFINITY;
+      st.best_step = j.at("best_step").get<int>();
+      st.elapsed_s = j.at("elapsed_s").get<double>();
+      std::istringstream(j.at("rng").get<std::string>()) >> rng;
+    } catch (const json::exception& e) {
+      throw InputError((ckpt_dir / "state.json").string(), std::string("corrupt checkpoint state: ") + e.what());
+    }
+    log << "resuming from " << ckpt_dir.string() << " at step " << st.step << "\n";
+  } else {
+    model::ModelInfo info;
+    info.skeleton = data.skeleton;
+    info.frame_time_s = data.frame_time_s;
+    info.config = cfg.model;
+    info.normalisation = compute_normalisation(cfg, data);
+    model = std::make_unique<MotionModel>(info, tc.seed);
+  }
+  auto& m = model->impl();
+  log << "data: " << data.summary << "\n";
+  log << "model: " << m.dims << " modelled dims of " << m.info.pose_dim() << ", " << model->parameter_count()
+      << " parameters (" << std::fixed << std::setprecision(1) << model->parameter_count() * 4.0 / 1e6
+      << " MB float32)\n"
+      << std::defaultfloat << std::setprecision(6);
+
+  torch::optim::Adam opt(m.parameters(), torch::optim::AdamOptions(tc.lr));
+  if (resuming) torch::load(opt, (ckpt_dir / "optimizer.pt").string());
+
+  // Fixed validation set: its own seed; demonstrations as long as predict() uses (the history).
+  Sampler train_sampler(cfg, data, data.train, m.info.normalisation);
+  Sampler val_sampler(cfg, data, data.validation, m.info.normalisation);
+  std::vector<Batch> val_batches;
+  {
+    std::mt19937_64 vrng(tc.seed + 1000003);
+    for (int left = tc.validation_samples; left > 0; left -= 64)
+      val_batches.push_back(
+          val_sampler.sample(vrng, std::min(64, left), std::min(cfg.model.demo_length, cfg.model.history)));
+  }
+  auto validate = [&]() {
+    torch::NoGradGuard no_grad;
+    double sum = 0, n = 0;
+    for (const auto& vb : val_batches) {
+      sum += compute_losses(m, vb, 0, 0, false).bc.item<double>() * vb.history.size(0);
+      n += vb.history.size(0);
+    }
+    return sum / n;
+  };
+
+  // Best model in memory (written to out_dir when it improves).
+  auto write_best = [&](double val, int step) {
+    json summary{{"data", data.summary},       {"config_file", cfg.source.string()}, {"config_yaml", cfg.yaml_text},
+                 {"info_loss", tc.info_loss},
+                 {"best_step", step},          {"best_validation_l1", val},         {"steps_planned", tc.steps},
+                 {"lambda_info", tc.lambda_info}, {"beta_kl", tc.beta_kl},          {"seed", tc.seed}};
+    m.info.training_json = summary.dump();
+    model->save(out_dir);
+  };
+
+  const bool tty = isatty(fileno(stderr)) && options.progress == &std::cerr;
+  const bool csv_exists = resuming && std::filesystem::exists(out_dir / "train_log.csv");
+  std::ofstream csv(out_dir / "train_log.csv", csv_exists ? std::ios::app : std::ios::trunc);
+  if (!csv_exists) csv << "step,elapsed_s,lr,loss,l_bc,l_info,kl,val_l_bc,steps_per_s\n";
+
+  g_interrupted = false;
+  auto previous_handler = std::signal(SIGINT, on_sigint);
+  const auto t0 = Clock::now();
+  const double elapsed0 = st.elapsed_s;
+  auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  const int start_step = st.step;
+  double acc_loss = 0, acc_bc = 0, acc_info = 0, acc_kl = 0;
+  int acc_n = 0;
+  double last_val = NAN;
+  TrainResult result;
+  std::uniform_int_distribution<int> demo_len(cfg.model.demo_min, cfg.model.demo_length);
+
+  if (!resuming) {
+    last_val = validate();
+    st.best_val = last_val;
+    st.best_step = 0;
+    write_best(last_val, 0);
+    log << "step 0: validation L1 " << last_val << " (zero-velocity, the untrained model)\n";
+    csv << "0,0," << tc.lr << ",,,,," << last_val << ",\n";
+  }
+
+  while (st.step < tc.steps) {
+    if (g_interrupted) {
+      result.stop_reason = "interrupted (SIGINT)";
+      break;
+    }
+    if (tc.max_minutes > 0 && elapsed0 + elapsed() >= tc.max_minutes * 60.0) {
+      result.stop_reason = "max_minutes reached";
+      break;
+    }
+    const double lr = learning_rate(tc, st.step);
+    for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    Batch batch = train_sampler.sample(rng, tc.batch, demo_len(rng));
+    opt.zero_grad();
+    Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, tc.info_loss == "contrastive");
+    losses.total.backward();
+    if (tc.clip > 0) torch::nn::utils::clip_grad_norm_(m.parameters(), tc.clip);
+    opt.step();
+    ++st.step;
+    acc_loss += losses.total.item<double>();
+    acc_bc += losses.bc.item<double>();
+    acc_info += losses.info.item<double>();
+    acc_kl += losses.kl.item<double>();
+    ++acc_n;
+
+    bool validated = false;
+    if (st.step % tc.validate_every == 0 || st.step == tc.steps) {
+      last_val = validate();
+      validated = true;
+      if (last_val < st.best_val) {
+        st.best_val = last_val;
+        st.best_step = st.step;
+        write_best(last_val, st.step);
+      }
+    }
+    const double t = elapsed();
+    const double rate = (st.step - start_step) / std::max(t, 1e-9);
+    if (st.step % tc.log_every == 0 || validated || tty) {
+      double eta = (tc.steps - st.step) / std::max(rate, 1e-9);
+      if (tc.max_minutes > 0) eta = std::min(eta, tc.max_minutes * 60.0 - elapsed0 - t);
+      std::ostringstream line;
+      line << std::fixed << "step " << st.step << "/" << tc.steps << std::setprecision(4) << "  bc "
+           << acc_bc / acc_n << "  info " << acc_info / acc_n << "  kl " << std::setprecision(2) << acc_kl / acc_n
+           << std::setprecision(4) << "  val " << last_val << " (best " << st.best_val << " @" << st.best_step << ")"
+           << std::setprecision(2) << "  " << rate << " steps/s  " << rate * tc.batch << " samples/s  ETA "
+           << format_duration(eta);
+      if (tty)
+        log << "\r" << line.str() << "\033[K" << std::flush;
+      else if (st.step % tc.log_every == 0 || validated)
+        log << line.str() << "\n" << std::flush;
+    }
+    if (st.step % tc.log_every == 0 || validated) {
+      csv << st.step << "," << elapsed0 + t << "," << lr << "," << acc_loss / acc_n << "," << acc_bc / acc_n << ","
+          << acc_info / acc_n << "," << acc_kl / acc_n << ",";
+      if (validated) csv << last_val;
+      csv << "," << rate << "\n" << std::flush;
+      acc_loss = acc_bc = acc_info = acc_kl = 0;
+      acc_n = 0;
+    }
+    if (st.step % tc.checkpoint_every == 0) {
+      st.elapsed_s = elapsed0 + elapsed();
+      std::ostringstream r;
+      r << rng;
+      st.rng = r.str();
+      save_checkpoint(ckpt_dir, *model, opt, st);
+    }
+  }
+  if (tty) log << "\n";
+  std::signal(SIGINT, previous_handler);
+  if (result.stop_reason.empty()) result.stop_reason = "finished";
+
+  st.elapsed_s = elapsed0 + elapsed();
+  {
+    std::ostringstream r;
+    r << rng;
+    st.rng = r.str();
+  }
+  save_checkpoint(ckpt_dir, *model, opt, st);
+
+  result.steps_done = st.step;
+  result.steps_this_run = st.step - start_step;
+  result.wall_s = elapsed();
+  result.steps_per_s = result.steps_this_run / std::max(result.wall_s, 1e-9);
+  result.samples_per_s = result.steps_per_s * tc.batch;
+  result.best_validation = st.best_val;
+  result.best_step = st.best_step;
+  result.interrupted = result.stop_reason != "finished";
+
+  // The shipped model: the best validation checkpoint, with the run's summary.
+  {
+    auto best = MotionModel::load(out_dir);
+    json summary = json::parse(best.info().training_json);
+    summary["steps_done"] = st.step;
+    summary["stop_reason"] = result.stop_reason;
+    summary["wall_s_total"] = st.elapsed_s;
+    summary["steps_per_s_last_run"] = result.steps_per_s;
+    summary["samples_per_s_last_run"] = result.samples_per_s;
+    summary["batch"] = tc.batch;
+    summary["threads"] = tc.threads;
+    best.impl().info.training_json = summary.dump();
+    best.save(out_dir);
+  }
+  log << result.stop_reason << " at step " << st.step << ": best validation L1 " << st.best_val << " at step "
+      << st.best_step << "; " << result.steps_per_s << " steps/s, " << result.samples_per_s << " samples/s over "
+      << format_duration(result.wall_s) << "; model in " << out_dir.string() << ", checkpoint in "
+      << ckpt_dir.string() << "\n";
+  return result;
+}
+
+}  // namespace stylecast::train

@@ -1,0 +1,210 @@
+// stylecast predict: a trained model's prediction (or styled generation) for motion files.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "stylecast/bvh/bvh.hpp"
+#include "stylecast/common/error.hpp"
+#include "stylecast/data/h36m.hpp"
+#include "stylecast/data/pose_text.hpp"
+#include "stylecast/model/motion_model.hpp"
+
+namespace stylecast::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+enum class Format { Bvh, PoseText };
+
+Format format_of(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".bvh") return Format::Bvh;
+  if (ext == ".txt") return Format::PoseText;
+  throw InputError(path.string(), "unknown format (expected .bvh or an H3.6M exp-map .txt)");
+}
+
+/// A motion file as the model sees it, plus what is needed to write a result in its format.
+struct MotionFile {
+  fs::path path;
+  Format format = Format::Bvh;
+  kinematics::PoseSequence poses;
+  bvh::Motion motion;  // BVH: the parsed file (skeleton and channel layout for the output)
+  kinematics::Skeleton skeleton;
+};
+
+MotionFile read_motion(const fs::path& path, const model::MotionModel& model) {
+  MotionFile f;
+  f.path = path;
+  f.format = format_of(path);
+  const auto& info = model.info();
+  if (f.format == Format::Bvh) {
+    f.motion = bvh::read_file(path);
+    const auto clip = bvh::to_pose_clip(f.motion);
+    model.check_skeleton(clip.skeleton, path.string());
+    if (std::abs(clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
+      throw InputError(path.string(), "frame time " + std::to_string(clip.frame_time_s) + " s differs from the model's " +
+                                          std::to_string(info.frame_time_s) + " s (resample the file first)");
+    f.skeleton = clip.skeleton;
+    f.poses = clip.poses;
+  } else {
+    // Pose text carries no skeleton or rate: the frames are used as given, at the model's rate.
+    f.poses = data::read_pose_text(path, static_cast<std::size_t>(info.pose_dim()));
+    f.skeleton = info.skeleton;
+    // 99-value text is an H3.6M file: its rotations are in the files' transposed convention.
+    if (info.pose_dim() == data::kH36mPoseDim) f.poses = data::h36m_to_canonical(f.poses);
+  }
+  if (f.poses.rows() < 2) throw InputError(path.string(), "needs at least 2 frames");
+  return f;
+}
+
+void write_motion(const fs::path& path, const MotionFile& like, const kinematics::PoseSequence& poses,
+                  double frame_time_s) {
+  if (like.format == Format::Bvh) {
+    kinematics::PoseClip clip{like.skeleton, like.motion.frame_time_s, poses};
+    bvh::write_file(path, bvh::from_pose_clip(clip, like.motion.joint_channels));
+  } else {
+    (void)frame_time_s;
+    data::write_pose_text(path, poses.cols() == data::kH36mPoseDim ? data::h36m_from_canonical(poses) : poses);
+  }
+}
+
+/// "FILE" or "FILE:FROM:TO" (frames FROM .. TO-1 of the file).
+struct DemoSpec {
+  fs::path path;
+  std::optional<std::pair<int, int>> range;
+};
+
+DemoSpec parse_demo(const std::string& text) {
+  DemoSpec spec{text, std::nullopt};
+  const auto c2 = text.rfind(':');
+  if (c2 == std::string::npos || c2 == 0) return spec;
+  const auto c1 = text.rfind(':', c2 - 1);
+  if (c1 == std::string::npos) return spec;
+  int from = 0, to = 0;
+  const char* b1 = text.data() + c1 + 1;
+  const char* e1 = text.data() + c2;
+  const char* b2 = text.data() + c2 + 1;
+  const char* e2 = text.data() + text.size();
+  const auto r1 = std::from_chars(b1, e1, from), r2 = std::from_chars(b2, e2, to);
+  if (r1.ec != std::errc() || r1.ptr != e1 || r2.ec != std::errc() || r2.ptr != e2) return spec;  // a ':' in the name
+  spec.path = text.substr(0, c1);
+  spec.range = std::make_pair(from, to);
+  return spec;
+}
+
+struct PredictOptions {
+  std::string model_dir;
+  std::vector<std::string> contexts;
+  std::string demo;
+  std::string out;
+  int frames = 25;
+  int threads = 1;
+  bool include_context = false;
+};
+
+void run_predict(const PredictOptions& opt) {
+  auto model = model::MotionModel::load(opt.model_dir);
+  const auto& cfg = model.info().config;
+
+  // Inputs: files, or every .bvh/.txt of a directory.
+  std::vector<fs::path> inputs;
+  bool batch = opt.contexts.size() > 1;
+  for (const auto& c : opt.contexts) {
+    if (fs::is_directory(c)) {
+      batch = true;
+      std::vector<fs::path> found;
+      for (const auto& e : fs::directory_iterator(c)) {
+        if (!e.is_regular_file()) continue;
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+        if (ext == ".bvh" || ext == ".txt") found.push_back(e.path());
+      }
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw InputError(c, "no .bvh or .txt files in the directory");
+      inputs.insert(inputs.end(), found.begin(), found.end());
+    } else {
+      if (!fs::exists(c)) throw InputError(c, "context file not found");
+      inputs.emplace_back(c);
+    }
+  }
+  if (batch) {
+    std::error_code ec;
+    fs::create_directories(opt.out, ec);
+    if (ec || !fs::is_directory(opt.out))
+      throw InputError(opt.out, "with several contexts --out must name a directory (cannot create it)");
+  }
+
+  // The demonstration, when given: b once for all contexts.
+  std::optional<Eigen::VectorXf> b;
+  if (!opt.demo.empty()) {
+    const DemoSpec spec = parse_demo(opt.demo);
+    MotionFile demo = read_motion(spec.path, model);
+    if (spec.range) {
+      const auto [from, to] = *spec.range;
+      if (from < 0 || to > demo.poses.rows() || to - from < 2)
+        throw InputError(spec.path.string(), "demo range " + std::to_string(from) + ":" + std::to_string(to) +
+                                                 " is not within the file's " + std::to_string(demo.poses.rows()) +
+                                                 " frames (or shorter than 2)");
+      demo.poses = demo.poses.middleRows(from, to - from).eval();
+    }
+    b = model.encode_behavior(demo.poses);
+  }
+
+  for (const auto& input : inputs) {
+    const MotionFile ctx = read_motion(input, model);
+    // The policy reads the last `history` frames; b (prediction) the first demo_length frames
+    // of what it is given: give it the most recent max(history, demo_length) frames.
+    const Eigen::Index keep = std::min<Eigen::Index>(ctx.poses.rows(), std::max(cfg.history, cfg.demo_length));
+    const kinematics::PoseSequence history = ctx.poses.bottomRows(keep);
+    kinematics::PoseSequence result =
+        b ? model.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
+    if (opt.include_context) {
+      kinematics::PoseSequence both(ctx.poses.rows() + result.rows(), ctx.poses.cols());
+      both << ctx.poses, result;
+      result = std::move(both);
+    }
+    const fs::path out = batch ? fs::path(opt.out) / input.filename() : fs::path(opt.out);
+    write_motion(out, ctx, result, model.info().frame_time_s);
+    std::cerr << (b ? "generated " : "predicted ") << opt.frames << " frames from " << input.string() << " -> "
+              << out.string() << "\n";
+  }
+}
+
+}  // namespace
+
+void add_predict_commands(CLI::App& app) {
+  auto opt = std::make_shared<PredictOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "predict",
+      "Predict the next frames of a motion with a trained model, or, with --demo, generate them in the\n"
+      "style of a demonstration (one-shot imitation). Contexts are BVH files (the model's skeleton and\n"
+      "frame rate) or H3.6M exp-map .txt files (99 values a line, used frame by frame at the model's rate:\n"
+      "25 fps for models/h36m, so give already downsampled frames). The output has the context's format and\n"
+      "skeleton. Several --context options or a directory: --out is a directory receiving one file per\n"
+      "input, same base name; the model is loaded once.\n"
+      "Exit codes: 0 done, 1 bad input (unreadable or mismatching file or model), 2 bad arguments.");
+  cmd->add_option("--model", opt->model_dir, "Model directory (model.json + weights.pt), e.g. models/h36m")
+      ->required();
+  cmd->add_option("--context", opt->contexts, "Observed motion: a .bvh or .txt file, or a directory of them")
+      ->required();
+  cmd->add_option("--frames", opt->frames, "Frames to predict or generate")->check(CLI::PositiveNumber);
+  cmd->add_option("--demo", opt->demo,
+                  "Demonstration FILE[:FROM:TO] (frames FROM..TO-1): generate in its style instead of predicting");
+  cmd->add_option("--out", opt->out, "Output file (one context) or directory (several)")->required();
+  cmd->add_flag("--include-context", opt->include_context, "Write the context frames before the predicted ones");
+  cmd->add_option("--threads", opt->threads, "Inference threads")->check(CLI::PositiveNumber);
+  cmd->callback([opt] {
+    model::set_inference_threads(opt->threads);
+    run_predict(*opt);
+  });
+}
+
+}  // namespace stylecast::tools
