@@ -5,7 +5,7 @@
 #include <tuple>
 
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/data/pose_text.hpp"
 

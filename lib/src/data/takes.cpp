@@ -7,7 +7,7 @@
 
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 
 namespace stylecast::data {
 

@@ -1,5 +1,7 @@
 #include "stylecast/kinematics/skeleton.hpp"
 
+#include "stylecast/common/fnv1a.hpp"
+
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -27,23 +29,17 @@ void Skeleton::validate() const {
 }
 
 std::uint64_t Skeleton::stable_id() const {
-  // FNV-1a: stable across runs, platforms and compilers, unlike std::hash.
+  // FNV-1a: stable across runs, platforms and compilers, unlike std::hash. The start value is
+  // fixed for ever (ids are persisted in model.json and compared on the wire), not the usual
+  // FNV offset basis: changing it would orphan every shipped model.
   std::uint64_t h = 1469598103934665603ull;
-  auto mix_bytes = [&h](const void* data, std::size_t size) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < size; ++i) {
-      h ^= p[i];
-      h *= 1099511628211ull;
-    }
-  };
-  auto mix_int = [&](std::int64_t v) {
-    for (int b = 0; b < 8; ++b) {
-      const unsigned char byte = static_cast<unsigned char>((static_cast<std::uint64_t>(v) >> (8 * b)) & 0xff);
-      mix_bytes(&byte, 1);
-    }
+  auto mix_int = [&h](std::int64_t v) {
+    char bytes[8];
+    for (int b = 0; b < 8; ++b) bytes[b] = static_cast<char>((static_cast<std::uint64_t>(v) >> (8 * b)) & 0xff);
+    h = fnv1a64(std::string_view(bytes, 8), h);
   };
   for (int j = 0; j < joint_count(); ++j) {
-    mix_bytes(joint_names[j].data(), joint_names[j].size());
+    h = fnv1a64(joint_names[j], h);
     mix_int(-7);  // separator, so "ab","c" differs from "a","bc"
     mix_int(parents[j]);
     for (int a = 0; a < 3; ++a) mix_int(static_cast<std::int64_t>(std::llround(offsets[j][a] * 1e4)));

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "stylecast/model/motion_model.hpp"
 
 namespace stylecast::runtime {
@@ -73,7 +73,7 @@ std::string model_id_for(const std::string& model_dir) {
   const std::string bytes((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
   char hash[16];
   std::snprintf(hash, sizeof hash, "%08llx",
-                static_cast<unsigned long long>(data::fnv1a64(bytes) >> 32));
+                static_cast<unsigned long long>(fnv1a64(bytes) >> 32));
   std::string name = dir.filename().string();
   if (name.empty()) name = "model";
   return name + "@" + hash;

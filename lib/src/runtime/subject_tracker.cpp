@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "stylecast/kinematics/rotation.hpp"
 #include "stylecast/transport/time.hpp"
 
@@ -124,7 +124,7 @@ SubjectState& SubjectTracker::subject(const std::string& id, Clock::time_point n
   s.id = id;
   s.last_activity = now;
   s.policy = predictor_.new_state();
-  s.style_phase = data::fnv1a64(id) % static_cast<std::uint64_t>(options_.history_style_refresh);
+  s.style_phase = fnv1a64(id) % static_cast<std::uint64_t>(options_.history_style_refresh);
   notice(s, "subject_new", "new subject " + id);
   return s;
 }

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/data/pose_text.hpp"
 #include "stylecast/data/takes.hpp"
@@ -229,7 +229,7 @@ TrainingData load_training_data(const TrainerConfig& config) {
       // Validation takes by a salted hash of the name: the test split already took the
       // lowest plain hashes of every group.
       const double u =
-          static_cast<double>(data::fnv1a64(take.file_name, data::fnv1a64("validation:")) >> 11) / 9007199254740992.0;
+          static_cast<double>(fnv1a64(take.file_name, fnv1a64("validation:")) >> 11) / 9007199254740992.0;
       const bool val = u < d.bvh_val_fraction;
       (val ? out.validation : out.train).push_back({take.file_name, clip.poses});
     }

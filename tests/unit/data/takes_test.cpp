@@ -8,7 +8,7 @@
 #include <set>
 
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/fnv1a.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "test_support.hpp"
 
 namespace stylecast::data {

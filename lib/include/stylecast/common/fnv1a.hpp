@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-namespace stylecast::data {
+namespace stylecast {
 
 inline constexpr std::uint64_t kFnv1a64Offset = 14695981039346656037ull;
 
@@ -18,4 +18,4 @@ constexpr std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t state = kF
   return state;
 }
 
-}  // namespace stylecast::data
+}  // namespace stylecast
