@@ -1,4 +1,4 @@
-# ABLATION of bandai-locomotion.yaml: lambda_info = 0 (no mutual-information term), all else equal.
+# ABLATION of bandai-locomotion.yaml / -l2.yaml (lambda_info 0 disables L_info, so its form does not matter): lambda_info = 0 (no mutual-information term), all else equal.
 # Train with --out build/models/bandai-lambda0 (not shipped). Original header:
 # The shipped Bandai-Namco locomotion model (models/bandai-locomotion): the training split of
 # ../shared/data/bandai2 (take-level, 80 % of every content x style group by name hash, see

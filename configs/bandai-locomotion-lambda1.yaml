@@ -1,4 +1,4 @@
-# VARIANT of bandai-locomotion.yaml: lambda_info = 1.0 (a 10x stronger mutual-information term).
+# VARIANT of bandai-locomotion-l2.yaml: lambda_info = 1.0 (a 10x stronger mutual-information term).
 # Train with --out build/models/bandai-lambda1. Original header:
 # The shipped Bandai-Namco locomotion model (models/bandai-locomotion): the training split of
 # ../shared/data/bandai2 (take-level, 80 % of every content x style group by name hash, see

@@ -1,3 +1,7 @@
+# The shipped models/bandai-locomotion weights were trained with exactly these settings, from a
+# copy then named configs/bandai-locomotion-contrastive.yaml (model.json records that name):
+# contrastive L_info, lambda 0.1, 4000 steps of 32 (19.6 min on one thread). The earlier L2
+# variant is configs/bandai-locomotion-l2.yaml; the lambda = 0 ablation bandai-locomotion-lambda0.yaml.
 # The shipped Bandai-Namco locomotion model (models/bandai-locomotion): the training split of
 # ../shared/data/bandai2 (take-level, 80 % of every content x style group by name hash, see
 # data::split_takes); 10 % of those takes (by name hash) validate. Style labels are never read.
@@ -23,12 +27,13 @@ train:
   lr_final: 0.05
   clip: 1.0
   lambda_info: 0.1
+  info_loss: contrastive
   beta_kl: 0.001
   validate_every: 100
   validation_samples: 256
   seed: 1
   threads: 1
-  max_minutes: 45
+  max_minutes: 35
   log_every: 20
   checkpoint_every: 200
   checkpoint_dir: ../build/checkpoints/bandai-locomotion

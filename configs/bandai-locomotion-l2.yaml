@@ -1,6 +1,5 @@
-# VARIANT of bandai-locomotion.yaml: the contrastive (batch-normalised) L_info, 35 minutes.
-# Train with --out build/models/bandai-contrastive. Original header:
-# The shipped Bandai-Namco locomotion model (models/bandai-locomotion): the training split of
+# VARIANT (not shipped): the fixed-variance L2 L_info, lambda 0.1. Out dir: build/models/bandai-l2.
+# It was the first shipped candidate (models/bandai-locomotion): the training split of
 # ../shared/data/bandai2 (take-level, 80 % of every content x style group by name hash, see
 # data::split_takes); 10 % of those takes (by name hash) validate. Style labels are never read.
 data:
@@ -25,13 +24,12 @@ train:
   lr_final: 0.05
   clip: 1.0
   lambda_info: 0.1
-  info_loss: contrastive
   beta_kl: 0.001
   validate_every: 100
   validation_samples: 256
   seed: 1
   threads: 1
-  max_minutes: 35
+  max_minutes: 45
   log_every: 20
   checkpoint_every: 200
-  checkpoint_dir: ../build/checkpoints/bandai-contrastive
+  checkpoint_dir: ../build/checkpoints/bandai-locomotion
