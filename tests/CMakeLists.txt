@@ -115,3 +115,18 @@ add_test(NAME example_python_subscribe
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/launch/python_example_check.sh
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/python ${STYLECAST_DATA_DIR})
 set_tests_properties(example_python_subscribe PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 120)
+
+# Replays of held-out recordings through stylecast-sim and stylecast-node: live scores against
+# zero-velocity, the node against the offline model, a style switch, restarts of either process.
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  add_executable(test_replay_integration integration/replay/replay_integration_test.cpp)
+  target_link_libraries(test_replay_integration PRIVATE stylecast_transport stylecast_eval stylecast_data
+                        stylecast_model GTest::gtest GTest::gtest_main)
+  target_include_directories(test_replay_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(test_replay_integration PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(test_replay_integration stylecast-node stylecast-sim)
+  gtest_discover_tests(test_replay_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
+endif()
