@@ -2,6 +2,8 @@
 // no sleep-and-hope: a subscription reaches the publisher asynchronously (slow joiner), so
 // the tests re-send until the subscriber sees a message, under a bounded deadline.
 #include <gtest/gtest.h>
+#include <netdb.h>
+#include <sys/socket.h>
 
 #include <chrono>
 #include <regex>
@@ -289,9 +291,24 @@ TEST(Socket, OversizeMessageIsDroppedByTheSubscriberWhichKeepsWorking) {
   EXPECT_EQ(sut.restored_connection_count(), 1u);
 }
 
+// Host-name endpoints need a resolver entry for "localhost"; a bare chroot or container may
+// have no /etc/hosts at all. Those tests say so and skip instead of timing out.
+bool localhost_resolves() {
+  addrinfo hints{};
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const int rc = getaddrinfo("localhost", nullptr, &hints, &found);
+  if (found) freeaddrinfo(found);
+  return rc == 0;
+}
+
+#define SKIP_WITHOUT_LOCALHOST() \
+  if (!localhost_resolves()) GTEST_SKIP() << "\"localhost\" does not resolve here (no /etc/hosts?)"
+
 // libzmq reports the dropped connection under its numeric address: only that publisher's
 // connection is restored, also when another endpoint is named by host.
 TEST(Socket, OnlyTheConnectionThatSentAnOversizeMessageIsRestored) {
+  SKIP_WITHOUT_LOCALHOST();
   Context context;
   Publisher faulty(context, "faulty");
   Publisher healthy(context, "healthy");
@@ -326,6 +343,7 @@ TEST(Socket, OnlyTheConnectionThatSentAnOversizeMessageIsRestored) {
 }
 
 TEST(Socket, AnEndpointGivenByHostNameIsRestoredToo) {
+  SKIP_WITHOUT_LOCALHOST();
   Context context;
   Publisher pub(context, "faulty");
   const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
