@@ -1,5 +1,7 @@
 #include "stylecast/transport/message_summary.hpp"
 
+#include "internal.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <cstdarg>
@@ -16,18 +18,8 @@
 namespace stylecast::transport {
 namespace {
 
-std::string printf_string(const char* format, ...) __attribute__((format(printf, 1, 2)));
-std::string printf_string(const char* format, ...) {
-  char buffer[256];
-  va_list args;
-  va_start(args, format);
-  const int n = std::vsnprintf(buffer, sizeof buffer, format, args);
-  va_end(args);
-  if (n < 0) return {};
-  return std::string(buffer, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buffer - 1));
-}
-
-unsigned long long ull(std::uint64_t value) { return static_cast<unsigned long long>(value); }
+using internal::printf_string;
+using internal::ull;
 
 std::string hex_id(std::uint64_t id) { return printf_string("0x%016llx", ull(id)); }
 

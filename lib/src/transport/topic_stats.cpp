@@ -1,5 +1,7 @@
 #include "stylecast/transport/topic_stats.hpp"
 
+#include "internal.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
@@ -218,18 +220,8 @@ const msgs::Header& header_of(const AnyMessage& message) {
 
 namespace {
 
-std::string printf_string(const char* format, ...) __attribute__((format(printf, 1, 2)));
-std::string printf_string(const char* format, ...) {
-  char buffer[512];
-  va_list args;
-  va_start(args, format);
-  const int n = std::vsnprintf(buffer, sizeof buffer, format, args);
-  va_end(args);
-  if (n < 0) return {};
-  return std::string(buffer, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buffer - 1));
-}
-
-unsigned long long ull(std::uint64_t value) { return static_cast<unsigned long long>(value); }
+using internal::printf_string;
+using internal::ull;
 
 // The problems worth a word, in the order a reader cares: missing, duplicates, reorder, ...
 std::string sequence_text(const SequenceCounts& s) {

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "process_files.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/socket.hpp"
@@ -35,42 +36,12 @@ const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-loco
 
 fs::path take(const std::string& name) { return kData / ("dataset-2_" + name + ".bvh"); }
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("stylecast_node_test_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A scratch directory per test, with this suite's prefix.
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("stylecast_node_test_") {}
 };
-
-std::string read_text(const fs::path& file) {
-  std::ifstream is(file);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
-
-/// Waits for `file` to hold an endpoint (the process writes it once bound).
-std::string wait_endpoint(const fs::path& file, test::ChildProcess& process, std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
-    std::string e = read_text(file);
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
-    if (!e.empty()) return e;
-    if (process.wait_for_exit(0ms)) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  return {};
-}
+using test::read_text;
+using test::wait_endpoint;
 
 std::uint64_t reason_count(const msgs::SubjectStatus& s, msgs::RejectReason reason) {
   for (const auto& r : s.rejected())

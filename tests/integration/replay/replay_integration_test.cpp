@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "process_files.hpp"
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/live_score.hpp"
@@ -63,41 +64,12 @@ const fs::path kH36mModel = kModels / "h36m";
     if (!fs::exists(path)) GTEST_SKIP() << "absent: " << (path).string();     \
   } while (0)
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("stylecast_replay_test_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A scratch directory per test, with this suite's prefix.
+struct TempDir : test::TempDir {
+  TempDir() : test::TempDir("stylecast_replay_test_") {}
 };
-
-std::string read_text(const fs::path& file) {
-  std::ifstream is(file);
-  std::stringstream ss;
-  ss << is.rdbuf();
-  return ss.str();
-}
-
-std::string wait_endpoint(const fs::path& file, test::ChildProcess& process, std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
-    std::string e = read_text(file);
-    while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
-    if (!e.empty()) return e;
-    if (process.wait_for_exit(0ms)) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  return {};
-}
+using test::read_text;
+using test::wait_endpoint;
 
 double ms_between(const google::protobuf::Timestamp& later, const google::protobuf::Timestamp& earlier) {
   return std::chrono::duration<double, std::milli>(tr::to_system_time(later) - tr::to_system_time(earlier)).count();
