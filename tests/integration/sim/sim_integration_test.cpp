@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.hpp"
+#include "sim_test_files.hpp"
 #include "stylecast/transport/codec.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
@@ -35,8 +36,8 @@ using transport::Envelope;
 
 const std::filesystem::path kSim = std::filesystem::path(STYLECAST_BIN_DIR) / "stylecast-sim";
 
-std::filesystem::path bandai(const std::string& name) { return test::data_dir() / "bandai2" / name; }
-std::filesystem::path h36m(const std::string& name) { return test::data_dir() / "h36m" / name; }
+std::filesystem::path bandai(const std::string& name) { return ::stylecast::test::data_dir() / "bandai2" / name; }
+std::filesystem::path h36m(const std::string& name) { return ::stylecast::test::data_dir() / "h36m" / name; }
 
 const std::string kWalk = "dataset-2_walk_normal_001.bvh";
 const std::string kElderly = "dataset-2_walk_elderly_002.bvh";
@@ -49,26 +50,8 @@ std::string read_text(const std::filesystem::path& path) {
   return ss.str();
 }
 
-void write_text(const std::filesystem::path& path, const std::string& text) { std::ofstream(path) << text; }
-
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("stylecast-sim-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using ::stylecast::sim::test::TempDir;
+using ::stylecast::sim::test::write_text;
 
 // One stylecast-sim process with its output files in a temporary directory.
 class SimRun {
@@ -81,11 +64,11 @@ class SimRun {
                                  (dir_ / "summary.json").string(), std::string("--fault-log"),
                                  (dir_ / "faults.jsonl").string()})
       argv.push_back(a);
-    process_ = std::make_unique<test::ChildProcess>(argv, dir_ / "stdout.txt", dir_ / "stderr.txt");
+    process_ = std::make_unique<::stylecast::test::ChildProcess>(argv, dir_ / "stdout.txt", dir_ / "stderr.txt");
   }
 
   const TempDir& dir() const { return dir_; }
-  test::ChildProcess& process() { return *process_; }
+  ::stylecast::test::ChildProcess& process() { return *process_; }
 
   /// The bound endpoint, once the sim has written it; "" when it exited or took too long.
   std::string wait_for_endpoint(std::chrono::milliseconds timeout = 15s) {
@@ -116,7 +99,7 @@ class SimRun {
 
  private:
   TempDir dir_;
-  std::unique_ptr<test::ChildProcess> process_;
+  std::unique_ptr<::stylecast::test::ChildProcess> process_;
   Clock::time_point started_at_;
 };
 

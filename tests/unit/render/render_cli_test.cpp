@@ -9,29 +9,16 @@
 #include <filesystem>
 #include <string>
 
+#include "stylecast_cli.hpp"
 #include "test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using stylecast::test::CommandResult;
 
-CommandResult run(const std::string& args) {
-  const std::string command = std::string(STYLECAST_BIN_DIR) + "/stylecast " + args + " 2>&1";
-  CommandResult result;
-  std::FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer;
-  std::size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+CommandResult run(const std::string& args) { return stylecast::test::run_stylecast(args); }
 
 /// Width and height of a PNG, {0, 0} when it cannot be read.
 std::array<int, 2> png_size(const fs::path& path) {
