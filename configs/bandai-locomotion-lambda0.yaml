@@ -1,30 +1,39 @@
-# ABLATION of bandai-locomotion.yaml / -l2.yaml (lambda_info 0 disables L_info, so its form does not matter): lambda_info = 0 (no mutual-information term), all else equal.
-# Train with --out build/models/bandai-lambda0 (not shipped). Original header:
+# ABLATION of bandai-locomotion.yaml, shipped as models/bandai-locomotion-lambda0 (the lambda = 0
+# baseline of `stylecast eval style`): no cross-style term at all (lambda_info 0 and
+# lambda_style 0: behavior cloning + KL only), all else equal. Original header:
 # The shipped Bandai-Namco locomotion model (models/bandai-locomotion): the training split of
 # ../shared/data/bandai2 (take-level, 80 % of every content x style group by name hash, see
 # data::split_takes); 10 % of those takes (by name hash) validate. Style labels are never read.
+#
+# Local motion (docs/MODEL.md): frame-invariant inputs, so the node's encoder advances one
+# GRU step per frame. 128 units: a fresh 10-frame window per subject per frame for 200+
+# subjects on two cores (issue 5). Cross-style terms: contrastive L_info and L_style.
 data:
   kind: bvh
   dir: ../../shared/data/bandai2
   test_fraction: 0.2
   val_takes_fraction: 0.1
 model:
-  hidden: 256
+  hidden: 128
   behavior_hidden: 128
   latent: 32
-  history: 30            # 1 s at 30 fps
+  history: 30            # 1 s at 30 fps: the shortest history the encoder is trained on
   window: 10
   horizon: 30
   demo_length: 60
   demo_min: 30
+  local_motion: true
 train:
-  steps: 4000
+  steps: 4500
   batch: 32
-  lr: 0.001
+  lr: 0.002
   lr_decay: cosine
   lr_final: 0.05
   clip: 1.0
-  lambda_info: 0.0
+  lambda_info: 0
+  info_loss: contrastive
+  lambda_style: 0
+  history_max: 60        # histories of 1-2 s: the node's encoder runs on without a reset
   beta_kl: 0.001
   validate_every: 100
   validation_samples: 256
@@ -33,4 +42,4 @@ train:
   max_minutes: 45
   log_every: 20
   checkpoint_every: 200
-  checkpoint_dir: ../build/checkpoints/bandai-lambda0
+  checkpoint_dir: ../build/checkpoints/bandai-locomotion-lambda0

@@ -1,19 +1,20 @@
-// stylecast eval style: does a model's generation follow the demonstration? (PROTOCOLS.md §2)
+// stylecast eval style: prediction per style and one-shot styled generation judged by the style
+// classifier (PROTOCOLS.md §2), on the test split of a BVH directory (../shared/data/bandai2).
 //
-// For initial clips from test takes and demonstrations from test takes of every style, the
-// model generates the next frames under each demonstration. Reported, in millimetres after
-// forward kinematics, body poses relative to the hips and the clip's own heading (so that the
-// numbers measure the body's motion, not where it walks):
-//   spread     mean pairwise distance between the style statistics (per-joint mean and spread
-//              of the body positions over the clip) of the generations of one initial clip
-//              under demonstrations of different styles (0 = the demonstration is ignored);
-//   real       the same between the demonstrations themselves (the spread of real styles);
-//   accuracy   how often a generation's statistics are nearest its own demonstration's among
-//              all demonstrations (chance 1 / styles), and the same for the no-demo prediction
-//              (the no-imitation baseline);
-//   frame-by-frame distance between the generations (mm), for scale.
-// Style labels come from file names and are used here only, never in training.
+//   ceiling      the classifier on real test clips (confusion matrix)
+//   prediction   1 s of history -> 1 s: MPJPE (mm, FK, world frame) at 100/200/500/1000 ms per
+//                style, for the model, the lambda = 0 model and zero-velocity
+//   generation   initial frames of a test take of style A, a demonstration from a test take of
+//                style B != A (same content), 2 s generated: how often the classifier names B
+//                (7 x 7 confusion matrix, rows = demonstrated style), against generating with b
+//                from the initial frames (no imitation) and against the lambda = 0 model
+//   unseen       the same with the model trained without the held-out styles, B held out
+//   naturalness  foot skating (mm a frame while a foot is down), mean joint speed and
+//                acceleration against real clips of the demonstrated style: the classifier
+//                must not be fooled by motion no real person makes
+// Style labels come from file names and are used here only, never in training a generator.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -21,20 +22,37 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/takes.hpp"
+#include "stylecast/eval/h36m_eval.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/model/motion_model.hpp"
+#include "stylecast/render/stick_figure.hpp"
+#include "stylecast/train/style_classifier.hpp"
 
 namespace stylecast::tools {
 namespace {
 
 namespace fs = std::filesystem;
+using json = nlohmann::json;
 using kinematics::PoseSequence;
+
+struct StyleEvalOptions {
+  std::string data_dir, model_dir, classifier_dir, lambda0_dir, unseen_dir;
+  std::vector<std::string> unseen_styles = {"elderly", "feminine"};
+  int initial_frames = 30;  // 1 s at 30 fps
+  int frames = 60;          // 2 s generated
+  int trials = 4;           // per ordered style pair (A, B)
+  int prediction_stride = 15;
+  std::uint64_t seed = 7;
+  std::string json_path, plot_path;
+};
 
 double unit_to_mm(const std::string& unit) {
   if (unit == "mm") return 1.0;
@@ -42,6 +60,244 @@ double unit_to_mm(const std::string& unit) {
   if (unit == "m") return 1000.0;
   throw std::invalid_argument("unknown length unit " + unit);
 }
+
+// ---------------------------------------------------------------------------------------
+// Naturalness: foot skating and joint-speed statistics
+
+struct Naturalness {
+  double skate_mm = 0;     // horizontal foot travel per frame while in contact
+  double speed_mm = 0;     // mean joint speed (mm a frame), body relative to the root
+  double accel_mm = 0;     // mean joint acceleration magnitude (mm a frame^2), body relative to the root
+  double root_speed_mm = 0;
+  long frames = 0;
+  void add(const Naturalness& o) {
+    const double w = frames + o.frames;
+    if (w == 0) return;
+    auto mix = [&](double a, double b) { return (a * frames + b * o.frames) / w; };
+    skate_mm = mix(skate_mm, o.skate_mm);
+    speed_mm = mix(speed_mm, o.speed_mm);
+    accel_mm = mix(accel_mm, o.accel_mm);
+    root_speed_mm = mix(root_speed_mm, o.root_speed_mm);
+    frames += o.frames;
+  }
+};
+
+class NaturalnessMeter {
+ public:
+  /// Foot joints by name ("foot", "toe"); contact heights from real clips (see calibrate).
+  explicit NaturalnessMeter(const kinematics::Skeleton& s) : skel_(s), mm_(unit_to_mm(s.length_unit)) {
+    for (int j = 0; j < s.joint_count(); ++j) {
+      std::string n = s.joint_names[j];
+      std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
+      if (n.find("foot") != std::string::npos || n.find("toe") != std::string::npos) feet_.push_back(j);
+    }
+  }
+  /// A foot is down when its height is within 3 cm of its 5th percentile over real clips.
+  void calibrate(const std::vector<PoseSequence>& real) {
+    std::vector<std::vector<double>> heights(feet_.size());
+    for (const auto& clip : real)
+      for (Eigen::Index f = 0; f < clip.rows(); ++f) {
+        const auto p = kinematics::forward_kinematics(skel_, clip.row(f).transpose());
+        for (std::size_t k = 0; k < feet_.size(); ++k) heights[k].push_back(p(feet_[k], skel_.up_axis));
+      }
+    contact_.clear();
+    for (auto& h : heights) {
+      if (h.empty()) {
+        contact_.push_back(-INFINITY);
+        continue;
+      }
+      std::nth_element(h.begin(), h.begin() + h.size() / 20, h.end());
+      contact_.push_back(h[h.size() / 20] + 30.0 / mm_);
+    }
+  }
+  Naturalness measure(const PoseSequence& clip) const {
+    Naturalness n;
+    if (clip.rows() < 3) return n;
+    std::vector<kinematics::JointPositions> p;
+    for (Eigen::Index f = 0; f < clip.rows(); ++f) p.push_back(kinematics::forward_kinematics(skel_, clip.row(f).transpose()));
+    const int up = skel_.up_axis, root = skel_.translation_joint, J = skel_.joint_count();
+    double skate = 0, speed = 0, accel = 0, root_speed = 0;
+    long contacts = 0;
+    for (std::size_t f = 1; f < p.size(); ++f) {
+      for (std::size_t k = 0; k < feet_.size(); ++k) {
+        const int j = feet_[k];
+        if (p[f](j, up) < contact_[k] && p[f - 1](j, up) < contact_[k]) {
+          Eigen::RowVector3d d = p[f].row(j) - p[f - 1].row(j);
+          d[up] = 0;
+          skate += d.norm() * mm_;
+          ++contacts;
+        }
+      }
+      root_speed += (p[f].row(root) - p[f - 1].row(root)).norm() * mm_;
+      for (int j = 0; j < J; ++j) {
+        const Eigen::RowVector3d v = (p[f].row(j) - p[f].row(root)) - (p[f - 1].row(j) - p[f - 1].row(root));
+        speed += v.norm() * mm_ / J;
+        if (f >= 2) {
+          const Eigen::RowVector3d v0 = (p[f - 1].row(j) - p[f - 1].row(root)) - (p[f - 2].row(j) - p[f - 2].row(root));
+          accel += (v - v0).norm() * mm_ / J;
+        }
+      }
+    }
+    const double F = static_cast<double>(p.size() - 1);
+    n.skate_mm = contacts ? skate / contacts : 0.0;
+    n.speed_mm = speed / F;
+    n.accel_mm = accel / std::max(1.0, F - 1);
+    n.root_speed_mm = root_speed / F;
+    n.frames = static_cast<long>(F);
+    return n;
+  }
+
+ private:
+  const kinematics::Skeleton& skel_;
+  double mm_;
+  std::vector<int> feet_;
+  std::vector<double> contact_;
+};
+
+json naturalness_json(const Naturalness& n, const Naturalness& real) {
+  return {{"foot_skate_mm_per_frame", n.skate_mm},
+          {"joint_speed_mm_per_frame", n.speed_mm},
+          {"joint_accel_mm_per_frame2", n.accel_mm},
+          {"root_speed_mm_per_frame", n.root_speed_mm},
+          {"joint_speed_ratio_to_real", real.speed_mm > 0 ? n.speed_mm / real.speed_mm : 0.0},
+          {"joint_accel_ratio_to_real", real.accel_mm > 0 ? n.accel_mm / real.accel_mm : 0.0}};
+}
+
+json confusion_json(const train::ConfusionMatrix& cm) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < cm.counts.rows(); ++r) {
+    std::vector<int> row(cm.counts.cols());
+    for (Eigen::Index c = 0; c < cm.counts.cols(); ++c) row[c] = cm.counts(r, c);
+    rows.push_back(row);
+  }
+  return {{"labels", cm.labels}, {"rows_true_cols_predicted", rows}, {"accuracy", cm.accuracy()}, {"mean_recall", cm.mean_recall()}};
+}
+
+void print_confusion(const std::string& title, const train::ConfusionMatrix& cm) {
+  std::printf("%s (rows: true/demonstrated style, columns: classifier)\n%12s", title.c_str(), "");
+  for (const auto& l : cm.labels) std::printf(" %9.9s", l.c_str());
+  std::printf("   recall\n");
+  for (Eigen::Index r = 0; r < cm.counts.rows(); ++r) {
+    const double row = cm.counts.row(r).sum();
+    if (row == 0) continue;
+    std::printf("%12s", cm.labels[r].c_str());
+    for (Eigen::Index c = 0; c < cm.counts.cols(); ++c) std::printf(" %9d", cm.counts(r, c));
+    std::printf("   %6.2f\n", cm.counts(r, r) / row);
+  }
+  std::printf("accuracy %.3f (mean recall %.3f) over %d clips\n\n", cm.accuracy(), cm.mean_recall(), cm.counts.sum());
+}
+
+// ---------------------------------------------------------------------------------------
+// Test data
+
+struct TestTakes {
+  std::vector<data::Take> all;
+  std::map<std::string, std::map<std::string, std::vector<data::Take>>> by_style_content;  // style -> content -> takes
+  std::map<std::string, PoseSequence> poses;  // by file name (loaded once)
+  const PoseSequence& load(const data::Take& t) {
+    auto it = poses.find(t.file_name);
+    if (it == poses.end()) it = poses.emplace(t.file_name, data::load_take(t).poses).first;
+    return it->second;
+  }
+};
+
+// ---------------------------------------------------------------------------------------
+// Prediction per style
+
+constexpr int kPredictionHorizons[] = {3, 6, 15, 30};  // frames at 30 fps: 100, 200, 500, 1000 ms
+
+struct PredictionCurves {
+  std::map<std::string, std::vector<double>> sum;  // style -> per-frame MPJPE sum
+  std::map<std::string, long> windows;
+  std::vector<double> overall() const {
+    std::vector<double> out;
+    long n = 0;
+    for (const auto& [style, s] : sum) {
+      if (out.empty()) out.assign(s.size(), 0.0);
+      for (std::size_t k = 0; k < s.size(); ++k) out[k] += s[k];
+      n += windows.at(style);
+    }
+    for (auto& v : out) v /= std::max(1L, n);
+    return out;
+  }
+};
+
+/// MPJPE of `predict` over windows of every test take: history `history` frames, future `future`.
+template <typename Predict>
+PredictionCurves prediction_curves(TestTakes& tt, const kinematics::Skeleton& skel, int history, int future,
+                                   int stride, Predict&& predict) {
+  PredictionCurves c;
+  for (const auto& take : tt.all) {
+    const PoseSequence& poses = tt.load(take);
+    const std::string style = take.label("style");
+    auto& sum = c.sum[style];
+    if (sum.empty()) sum.assign(future, 0.0);
+    for (Eigen::Index s = 0; s + history + future <= poses.rows(); s += stride) {
+      const PoseSequence pred = predict(PoseSequence(poses.middleRows(s, history)), future);
+      for (int k = 0; k < future; ++k) sum[k] += eval::mpjpe(skel, pred.row(k).transpose(), poses.row(s + history + k).transpose());
+      ++c.windows[style];
+    }
+  }
+  return c;
+}
+
+json prediction_json(const PredictionCurves& c) {
+  json per_style = json::object();
+  for (const auto& [style, s] : c.sum) {
+    std::vector<double> at;
+    for (int h : kPredictionHorizons) at.push_back(s[h - 1] / std::max(1L, c.windows.at(style)));
+    per_style[style] = at;
+  }
+  std::vector<double> mean;
+  const auto all = c.overall();
+  for (int h : kPredictionHorizons) mean.push_back(all[h - 1]);
+  long n = 0;
+  for (const auto& [s, w] : c.windows) n += w;
+  return {{"horizons_ms", {100, 200, 500, 1000}}, {"per_style_mm", per_style}, {"mean_mm", mean}, {"windows", n}};
+}
+
+// ---------------------------------------------------------------------------------------
+// One-shot generation trials
+
+struct Trial {
+  std::string a, b;     // initial style, demonstrated style
+  PoseSequence initial, demo;
+};
+
+std::vector<Trial> make_trials(TestTakes& tt, const std::vector<std::string>& demo_styles,
+                               const std::vector<std::string>& all_styles, int trials, int initial_frames,
+                               int demo_frames, std::mt19937_64& rng) {
+  std::vector<Trial> out;
+  auto pick = [&](const std::vector<data::Take>& v) -> const data::Take& {
+    return v[std::uniform_int_distribution<std::size_t>(0, v.size() - 1)(rng)];
+  };
+  auto clip = [&](const PoseSequence& p, int n) {
+    const int s = std::uniform_int_distribution<int>(0, static_cast<int>(p.rows()) - n)(rng);
+    return PoseSequence(p.middleRows(s, n));
+  };
+  for (const auto& b : demo_styles)
+    for (const auto& a : all_styles) {
+      if (a == b) continue;
+      std::vector<std::string> contents;
+      for (const auto& [content, takes] : tt.by_style_content[a])
+        if (tt.by_style_content[b].count(content)) contents.push_back(content);
+      if (contents.empty()) continue;
+      for (int t = 0; t < trials; ++t) {
+        const auto& content = contents[std::uniform_int_distribution<std::size_t>(0, contents.size() - 1)(rng)];
+        const PoseSequence& init = tt.load(pick(tt.by_style_content[a][content]));
+        const PoseSequence& demo = tt.load(pick(tt.by_style_content[b][content]));
+        if (init.rows() < initial_frames || demo.rows() < demo_frames) continue;
+        out.push_back({a, b, clip(init, initial_frames), clip(demo, demo_frames)});
+      }
+    }
+  return out;
+}
+
+struct GenerationScore {
+  train::ConfusionMatrix cm;
+  Naturalness natural;
+  int nearer_demo = 0, trials = 0;  // style statistic nearer the demo's than the initial clip's
+};
 
 /// Joint positions (mm) relative to the translation joint, in the heading frame of frame 0.
 std::vector<kinematics::JointPositions> body_positions(const kinematics::Skeleton& skel, const PoseSequence& poses) {
@@ -57,21 +313,9 @@ std::vector<kinematics::JointPositions> body_positions(const kinematics::Skeleto
   return out;
 }
 
-double distance_mm(const std::vector<kinematics::JointPositions>& a, const std::vector<kinematics::JointPositions>& b) {
-  const std::size_t n = std::min(a.size(), b.size());
-  double sum = 0;
-  long count = 0;
-  for (std::size_t f = 0; f < n; ++f)
-    for (Eigen::Index j = 0; j < a[f].rows(); ++j) {
-      sum += (a[f].row(j) - b[f].row(j)).norm();
-      ++count;
-    }
-  return count ? sum / count : 0.0;
-}
-
-/// Style statistics of a clip: per-joint mean and standard deviation of the body positions
-/// over its frames (mm), scaled by 1/sqrt(joints) so distances read as mm per joint.
-Eigen::VectorXd style_statistics(const std::vector<kinematics::JointPositions>& seq) {
+/// Style statistics of a clip: per-joint mean and spread of the body positions over time (mm).
+Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSequence& poses) {
+  const auto seq = body_positions(skel, poses);
   const Eigen::Index J = seq.front().rows();
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * J), sq = Eigen::VectorXd::Zero(3 * J);
   for (const auto& p : seq) {
@@ -83,128 +327,209 @@ Eigen::VectorXd style_statistics(const std::vector<kinematics::JointPositions>& 
   const Eigen::VectorXd sd = (sq / static_cast<double>(seq.size()) - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
   Eigen::VectorXd out(6 * J);
   out << mean, sd;
-  return out / std::sqrt(static_cast<double>(J));
+  return out;
 }
 
-double mean_pairwise_stats(const std::vector<Eigen::VectorXd>& stats) {
-  double sum = 0;
-  int n = 0;
-  for (std::size_t i = 0; i < stats.size(); ++i)
-    for (std::size_t j = i + 1; j < stats.size(); ++j, ++n) sum += (stats[i] - stats[j]).norm();
-  return n ? sum / n : 0.0;
+template <typename Generate>
+GenerationScore score_generation(const std::vector<Trial>& trials, const train::StyleClassifier& cls,
+                                 const NaturalnessMeter& meter, const kinematics::Skeleton& skel, Generate&& generate) {
+  GenerationScore g;
+  g.cm.labels = cls.labels();
+  const int n = static_cast<int>(g.cm.labels.size());
+  g.cm.counts = Eigen::MatrixXi::Zero(n, n);
+  for (const auto& t : trials) {
+    const PoseSequence gen = generate(t);
+    const auto it = std::find(g.cm.labels.begin(), g.cm.labels.end(), t.b);
+    if (it == g.cm.labels.end()) throw InputError(t.b, "style not known to the classifier");
+    ++g.cm.counts(it - g.cm.labels.begin(), cls.classify(gen));
+    g.natural.add(meter.measure(gen));
+    const Eigen::VectorXd s = style_statistics(skel, gen);
+    g.nearer_demo += (s - style_statistics(skel, t.demo)).norm() < (s - style_statistics(skel, t.initial)).norm();
+    ++g.trials;
+  }
+  return g;
 }
 
-std::size_t nearest(const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& candidates) {
-  std::size_t best = 0;
-  for (std::size_t i = 1; i < candidates.size(); ++i)
-    if ((x - candidates[i]).norm() < (x - candidates[best]).norm()) best = i;
-  return best;
+json generation_json(const GenerationScore& g, const Naturalness& real) {
+  return {{"accuracy", g.cm.accuracy()},
+          {"trials", g.trials},
+          {"confusion", confusion_json(g.cm)},
+          {"statistic_nearer_demo_than_initial", g.trials ? static_cast<double>(g.nearer_demo) / g.trials : 0.0},
+          {"naturalness", naturalness_json(g.natural, real)}};
 }
 
-double mean_pairwise(const std::vector<std::vector<kinematics::JointPositions>>& seqs) {
-  double sum = 0;
-  int n = 0;
-  for (std::size_t i = 0; i < seqs.size(); ++i)
-    for (std::size_t j = i + 1; j < seqs.size(); ++j) {
-      sum += distance_mm(seqs[i], seqs[j]);
-      ++n;
-    }
-  return n ? sum / n : 0.0;
+void print_generation(const std::string& name, const GenerationScore& g, const Naturalness& real) {
+  std::printf("%-44s accuracy %.3f over %3d trials; statistic nearer the demo %.2f; foot skate %.2f mm/frame, "
+              "joint speed x%.2f, accel x%.2f of real\n",
+              name.c_str(), g.cm.accuracy(), g.trials, g.trials ? static_cast<double>(g.nearer_demo) / g.trials : 0.0,
+              g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
+              real.accel_mm > 0 ? g.natural.accel_mm / real.accel_mm : 0.0);
 }
-
-struct StyleEvalOptions {
-  std::string data_dir;
-  std::vector<std::string> model_dirs;
-  std::string content = "walk";
-  int contexts_per_style = 1;
-  int frames = 60;
-  std::string json_path;
-};
 
 void run_style_eval(const StyleEvalOptions& opt) {
-  const auto split = data::split_takes(data::list_takes(opt.data_dir));
-  // Test takes of the chosen content, by style.
-  std::map<std::string, std::vector<data::Take>> by_style;
-  for (const auto& t : split.test)
-    if (t.label("content") == opt.content) by_style[t.label("style")].push_back(t);
-  if (by_style.size() < 2) throw InputError(opt.data_dir, "fewer than two styles among the test takes of " + opt.content);
+  const auto cls = train::StyleClassifier::load(opt.classifier_dir);
+  const auto model = model::MotionModel::load(opt.model_dir);
+  std::optional<model::MotionModel> lambda0, unseen;
+  if (!opt.lambda0_dir.empty()) lambda0.emplace(model::MotionModel::load(opt.lambda0_dir));
+  if (!opt.unseen_dir.empty()) unseen.emplace(model::MotionModel::load(opt.unseen_dir));
+  const auto& skel = model.info().skeleton;
+  if (model::skeleton_signature(cls.skeleton()) != model::skeleton_signature(skel))
+    throw InputError(opt.classifier_dir, "the classifier's skeleton is not the model's");
+  if (unseen) {  // the held-out styles must be the ones the unseen model never saw
+    const std::string summary = unseen->info().training_json;
+    for (const auto& s : opt.unseen_styles)
+      if (summary.find("styles held out:") == std::string::npos || summary.find(" " + s) == std::string::npos)
+        throw InputError(opt.unseen_dir, "its training summary does not say style '" + s + "' was held out");
+  }
 
-  nlohmann::json report{{"content", opt.content}, {"frames", opt.frames}, {"models", nlohmann::json::array()}};
-  for (const auto& model_dir : opt.model_dirs) {
-    const auto model = model::MotionModel::load(model_dir);
-    const auto& cfg = model.info().config;
-    const auto& skel = model.info().skeleton;
-    // One demonstration per style (its first test take), contexts from the other takes.
-    std::vector<std::string> styles;
-    std::vector<PoseSequence> demos;
-    std::vector<std::vector<kinematics::JointPositions>> demo_body;
-    std::vector<PoseSequence> contexts;
-    for (const auto& [style, takes] : by_style) {
-      const auto clip = data::load_take(takes.front());
-      model.check_skeleton(clip.skeleton, takes.front().path.string());
-      const int L = std::min<int>(cfg.demo_length, clip.frame_count());
-      styles.push_back(style);
-      demos.push_back(clip.poses.topRows(L));
-      demo_body.push_back(body_positions(skel, clip.poses.topRows(std::min<int>(opt.frames, clip.frame_count()))));
-      for (int i = 1; i <= opt.contexts_per_style && i < static_cast<int>(takes.size()); ++i) {
-        const auto ctx = data::load_take(takes[i]);
-        if (ctx.frame_count() >= cfg.history) contexts.push_back(ctx.poses.topRows(cfg.history));
-      }
+  TestTakes tt;
+  tt.all = data::split_takes(data::list_takes(opt.data_dir)).test;
+  for (const auto& t : tt.all) tt.by_style_content[t.label("style")][t.label("content")].push_back(t);
+  if (tt.by_style_content.size() < 2) throw InputError(opt.data_dir, "fewer than two styles among the test takes");
+  std::vector<std::string> styles;
+  for (const auto& [s, c] : tt.by_style_content) styles.push_back(s);
+  model.check_skeleton(data::load_take(tt.all.front()).skeleton, tt.all.front().path.string());
+  json report{{"data", opt.data_dir},
+              {"model", opt.model_dir},
+              {"classifier", opt.classifier_dir},
+              {"lambda0_model", opt.lambda0_dir},
+              {"unseen_model", opt.unseen_dir},
+              {"unseen_styles", opt.unseen_styles},
+              {"test_takes", tt.all.size()},
+              {"initial_frames", opt.initial_frames},
+              {"generated_frames", opt.frames},
+              {"trials_per_pair", opt.trials},
+              {"seed", opt.seed}};
+
+  // Ceiling: the classifier on real test clips of the generation's length.
+  const auto ceiling = train::evaluate_classifier(cls, tt.all, "style", cls.clip_frames() / 2);
+  print_confusion("style classifier on real test clips of " + std::to_string(cls.clip_frames()) + " frames (the ceiling)", ceiling);
+  report["classifier_ceiling"] = confusion_json(ceiling);
+
+  // Prediction per style.
+  const int history = model.info().config.history, future = 30;
+  std::printf("prediction, 1 s (%d frames) of history -> 1 s, MPJPE (mm) at 100 / 200 / 500 / 1000 ms, windows every %d frames\n",
+              history, opt.prediction_stride);
+  std::vector<std::pair<std::string, PredictionCurves>> curves;
+  curves.emplace_back("zero-velocity", prediction_curves(tt, skel, history, future, opt.prediction_stride,
+                                                         [](const PoseSequence& h, int n) {
+                                                           PoseSequence p(n, h.cols());
+                                                           for (int k = 0; k < n; ++k) p.row(k) = h.row(h.rows() - 1);
+                                                           return p;
+                                                         }));
+  auto model_curve = [&](const model::MotionModel& m) {
+    return prediction_curves(tt, skel, history, future, opt.prediction_stride,
+                             [&](const PoseSequence& h, int n) { return m.predict(h, n); });
+  };
+  curves.emplace_back(fs::path(opt.model_dir).filename().string(), model_curve(model));
+  if (lambda0) curves.emplace_back(fs::path(opt.lambda0_dir).filename().string(), model_curve(*lambda0));
+  if (unseen) curves.emplace_back(fs::path(opt.unseen_dir).filename().string(), model_curve(*unseen));
+  std::printf("%-30s", "style");
+  for (const auto& [name, c] : curves) std::printf(" | %-27.27s", name.c_str());
+  std::printf("\n");
+  for (const auto& s : styles) {
+    std::printf("%-30s", s.c_str());
+    for (const auto& [name, c] : curves) {
+      std::printf(" |");
+      for (int h : kPredictionHorizons) std::printf(" %6.1f", c.sum.at(s)[h - 1] / std::max(1L, c.windows.at(s)));
     }
-    if (contexts.empty()) throw InputError(opt.data_dir, "no test takes left for initial clips");
-    std::vector<Eigen::VectorXf> bs;
-    for (const auto& d : demos) bs.push_back(model.encode_behavior(d));
+    std::printf("\n");
+  }
+  std::printf("%-30s", "mean");
+  for (const auto& [name, c] : curves) {
+    std::printf(" |");
+    const auto all = c.overall();
+    for (int h : kPredictionHorizons) std::printf(" %6.1f", all[h - 1]);
+  }
+  std::printf("\n\n");
+  json pred = json::object();
+  for (const auto& [name, c] : curves) pred[name] = prediction_json(c);
+  report["prediction"] = pred;
 
-    std::vector<Eigen::VectorXd> demo_stats;
-    for (const auto& d : demo_body) demo_stats.push_back(style_statistics(d));
-    double spread = 0, frame_spread = 0, to_prediction = 0;
-    int hits = 0, baseline_hits = 0, trials = 0;
-    for (const auto& ctx : contexts) {
-      std::vector<std::vector<kinematics::JointPositions>> gens;
-      std::vector<Eigen::VectorXd> gen_stats;
-      for (const auto& b : bs) {
-        gens.push_back(body_positions(skel, model.rollout(ctx, b, opt.frames)));
-        gen_stats.push_back(style_statistics(gens.back()));
+  // Naturalness of real motion, the reference level.
+  NaturalnessMeter meter(skel);
+  {
+    std::vector<PoseSequence> real;
+    for (const auto& t : tt.all) real.push_back(tt.load(t));
+    meter.calibrate(real);
+  }
+  std::mt19937_64 rng(opt.seed);
+  const int L = model.info().config.demo_length;
+  const auto trials = make_trials(tt, styles, styles, opt.trials, opt.initial_frames, L, rng);
+  // The reference level: the trials' real demonstrations, as long as a generation.
+  Naturalness real;
+  for (const auto& t : trials) real.add(meter.measure(t.demo.topRows(std::min<Eigen::Index>(t.demo.rows(), opt.frames))));
+  report["real_naturalness"] = naturalness_json(real, real);
+  std::printf("one-shot styled generation: %d frames of style A, a %d-frame demonstration of style B != A (same content), %d frames generated; %zu trials\n",
+              opt.initial_frames, L, opt.frames, trials.size());
+  std::printf("real demonstrations: foot skate %.2f mm/frame, joint speed %.2f mm/frame, accel %.2f mm/frame^2\n",
+              real.skate_mm, real.speed_mm, real.accel_mm);
+  json gen = json::object();
+  auto run = [&](const std::string& key, const std::string& label, const std::vector<Trial>& tr, auto&& generate) {
+    const auto g = score_generation(tr, cls, meter, skel, generate);
+    print_generation(label, g, real);
+    gen[key] = generation_json(g, real);
+    return g;
+  };
+  const auto imitation = run("model", fs::path(opt.model_dir).filename().string() + " + demonstration", trials,
+                             [&](const Trial& t) { return model.generate(t.initial, t.demo, opt.frames); });
+  run("no_imitation", fs::path(opt.model_dir).filename().string() + ", b from the initial frames", trials,
+      [&](const Trial& t) { return model.generate(t.initial, t.initial, opt.frames); });
+  if (lambda0)
+    run("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration", trials,
+        [&](const Trial& t) { return lambda0->generate(t.initial, t.demo, opt.frames); });
+  std::printf("chance %.3f\n\n", 1.0 / styles.size());
+  print_confusion("styled generation by " + fs::path(opt.model_dir).filename().string(), imitation.cm);
+  report["generation"] = gen;
+
+  if (unseen) {
+    std::vector<std::string> held;
+    for (const auto& s : opt.unseen_styles)
+      if (tt.by_style_content.count(s)) held.push_back(s);
+    std::mt19937_64 r3(opt.seed + 2);
+    const auto unseen_trials = make_trials(tt, held, styles, 3 * opt.trials, opt.initial_frames, L, r3);
+    std::printf("unseen styles (held out of %s's training):", fs::path(opt.unseen_dir).filename().string().c_str());
+    for (const auto& s : held) std::printf(" %s", s.c_str());
+    std::printf("; %zu trials, demonstrations of those styles only\n", unseen_trials.size());
+    json un = json::object();
+    auto run_unseen = [&](const std::string& key, const std::string& label, auto&& generate) {
+      const auto g = score_generation(unseen_trials, cls, meter, skel, generate);
+      print_generation(label, g, real);
+      un[key] = generation_json(g, real);
+      return g;
+    };
+    const auto u = run_unseen("unseen_model", fs::path(opt.unseen_dir).filename().string() + " + demonstration",
+                              [&](const Trial& t) { return unseen->generate(t.initial, t.demo, opt.frames); });
+    run_unseen("unseen_no_imitation", fs::path(opt.unseen_dir).filename().string() + ", b from the initial frames",
+               [&](const Trial& t) { return unseen->generate(t.initial, t.initial, opt.frames); });
+    run_unseen("seen_model", fs::path(opt.model_dir).filename().string() + " (saw them) + demonstration",
+               [&](const Trial& t) { return model.generate(t.initial, t.demo, opt.frames); });
+    if (lambda0)
+      run_unseen("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration",
+                 [&](const Trial& t) { return lambda0->generate(t.initial, t.demo, opt.frames); });
+    std::printf("\n");
+    print_confusion("unseen-style generation by " + fs::path(opt.unseen_dir).filename().string(), u.cm);
+    report["unseen"] = un;
+  }
+
+  if (!opt.plot_path.empty()) {
+    std::vector<render::PlotSeries> series;
+    for (const auto& [name, c] : curves) {
+      render::PlotSeries s;
+      s.name = name;
+      const auto all = c.overall();
+      for (int k = 0; k < future; ++k) {
+        s.x.push_back(1000.0 * model.info().frame_time_s * (k + 1));
+        s.y.push_back(all[k]);
       }
-      spread += mean_pairwise_stats(gen_stats);
-      frame_spread += mean_pairwise(gens);
-      const auto pred = body_positions(skel, model.predict(ctx, opt.frames));
-      const std::size_t pred_nearest = nearest(style_statistics(pred), demo_stats);
-      for (std::size_t s = 0; s < gens.size(); ++s, ++trials) {
-        to_prediction += (gen_stats[s] - style_statistics(pred)).norm() / gens.size();
-        hits += nearest(gen_stats[s], demo_stats) == s;
-        baseline_hits += pred_nearest == s;
-      }
+      series.push_back(std::move(s));
     }
-    spread /= contexts.size();
-    frame_spread /= contexts.size();
-    to_prediction /= contexts.size();
-    const double real = mean_pairwise_stats(demo_stats);
-    double latent_spread = 0;
-    int pairs = 0;
-    for (std::size_t i = 0; i < bs.size(); ++i)
-      for (std::size_t j = i + 1; j < bs.size(); ++j, ++pairs) latent_spread += (bs[i] - bs[j]).norm();
-    latent_spread /= std::max(1, pairs);
-    const double accuracy = static_cast<double>(hits) / trials, baseline = static_cast<double>(baseline_hits) / trials;
-
-    char line[640];
-    std::snprintf(line, sizeof line,
-                  "%s: %zu contexts x %zu styles, %d frames: style-statistic spread %.1f mm (real styles %.1f mm, "
-                  "ratio %.2f); nearest-demo accuracy %.2f (no-demo prediction %.2f, chance %.2f); frame-by-frame "
-                  "spread %.1f mm; statistic distance to the no-demo prediction %.1f mm; mean latent distance %.2f\n",
-                  model_dir.c_str(), contexts.size(), styles.size(), opt.frames, spread, real, spread / real, accuracy,
-                  baseline, 1.0 / styles.size(), frame_spread, to_prediction, latent_spread);
-    std::cout << line;
-    report["models"].push_back({{"model", model_dir},
-                                {"contexts", contexts.size()},
-                                {"styles", styles},
-                                {"statistic_spread_mm", spread},
-                                {"real_statistic_spread_mm", real},
-                                {"nearest_demo_accuracy", accuracy},
-                                {"no_demo_accuracy", baseline},
-                                {"frame_spread_mm", frame_spread},
-                                {"statistic_distance_to_prediction_mm", to_prediction},
-                                {"latent_distance", latent_spread}});
+    render::PlotOptions po;
+    po.title = "Bandai-Namco test takes: prediction error against horizon (mean over styles)";
+    po.x_label = "horizon (ms)";
+    po.y_label = "MPJPE (mm)";
+    render::plot_error_curves(series, po, opt.plot_path);
+    std::printf("plot: %s\n", opt.plot_path.c_str());
   }
   if (!opt.json_path.empty()) {
     std::FILE* f = std::fopen(opt.json_path.c_str(), "wb");
@@ -221,16 +546,25 @@ void add_style_eval_commands(CLI::App& app) {
   auto opt = std::make_shared<StyleEvalOptions>();
   CLI::App* cmd = eval->add_subcommand(
       "style",
-      "Style sensitivity of one-shot generation (PROTOCOLS.md §2) on a BVH directory's test split: for\n"
-      "initial clips of every style, generate under a demonstration of each style and report the spread\n"
-      "of the generations (mm, body relative to the hips, after FK) against the spread of the real styles.\n"
-      "Give several --model to compare (e.g. the lambda = 0 ablation). Exit codes: 0 done, 1 bad input.");
+      "Prediction per style and one-shot styled generation judged by a style classifier\n"
+      "(PROTOCOLS.md §2) on the test split of a BVH directory. Reports the classifier's accuracy on\n"
+      "real clips (the ceiling), MPJPE per style against zero-velocity, the classifier's accuracy in\n"
+      "naming the demonstrated style of 2-s generations (7x7 confusion) against no imitation and\n"
+      "the lambda = 0 model, the same for styles held out of --unseen-model, and naturalness\n"
+      "(foot skating, joint speed and acceleration against real motion). Exit codes: 0 done, 1 bad input.");
   cmd->add_option("--data", opt->data_dir, "BVH directory, e.g. ../shared/data/bandai2")->required();
-  cmd->add_option("--model", opt->model_dirs, "Model directory (repeatable)")->required();
-  cmd->add_option("--content", opt->content, "Content label of the takes used (default walk)");
-  cmd->add_option("--contexts-per-style", opt->contexts_per_style, "Initial clips per style (default 1)");
-  cmd->add_option("--frames", opt->frames, "Frames to generate (default 60: 2 s at 30 fps)");
-  cmd->add_option("--json", opt->json_path, "Also write the numbers as JSON to FILE");
+  cmd->add_option("--model", opt->model_dir, "the model directory (e.g. models/bandai-locomotion)")->required();
+  cmd->add_option("--classifier", opt->classifier_dir, "style classifier directory (stylecast train-classifier)")->required();
+  cmd->add_option("--lambda0-model", opt->lambda0_dir, "the lambda = 0 ablation, a baseline (e.g. models/bandai-locomotion-lambda0)");
+  cmd->add_option("--unseen-model", opt->unseen_dir, "a model trained without --unseen-styles (e.g. models/bandai-locomotion-unseen)");
+  cmd->add_option("--unseen-styles", opt->unseen_styles, "the styles held out of --unseen-model")->delimiter(',')->capture_default_str();
+  cmd->add_option("--initial-frames", opt->initial_frames, "frames of style A before generation")->capture_default_str()->check(CLI::Range(2, 10000));
+  cmd->add_option("--frames", opt->frames, "frames to generate")->capture_default_str()->check(CLI::Range(2, 10000));
+  cmd->add_option("--trials", opt->trials, "trials per ordered style pair (A, B)")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--prediction-stride", opt->prediction_stride, "frames between prediction windows")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", opt->seed, "seed of the trial draw")->capture_default_str();
+  cmd->add_option("--json", opt->json_path, "also write every number as JSON to FILE");
+  cmd->add_option("--plot", opt->plot_path, "error against horizon for the models and zero-velocity, PNG");
   cmd->callback([opt] {
     model::set_inference_threads(1);
     run_style_eval(*opt);

@@ -1,7 +1,9 @@
 // stylecast train --config FILE.yaml [--out DIR] [--resume]
+// stylecast train-classifier --data DIR --out DIR
 #include <iostream>
 
 #include "commands.hpp"
+#include "stylecast/train/style_classifier.hpp"
 #include "stylecast/train/trainer.hpp"
 
 namespace stylecast::tools {
@@ -39,6 +41,30 @@ void add_train_commands(CLI::App& app) {
     options.progress = &std::cerr;
     const auto result = train::train(config, data, out, options);
     if (result.stop_reason.rfind("interrupted", 0) == 0) throw ExitRequest{130};
+  });
+
+  auto* cls = app.add_subcommand(
+      "train-classifier",
+      "Train the style classifier of `stylecast eval style` (PROTOCOLS.md §2) on real clips of the\n"
+      "training split, labelled by file name; prints its test-split accuracy and confusion matrix.\n"
+      "Writes classifier.json, weights.pt and train_log.csv to --out.");
+  auto c = std::make_shared<train::ClassifierConfig>();
+  cls->add_option("--data", c->data_dir, "directory of labelled BVH takes")->required();
+  auto out = std::make_shared<std::string>();
+  cls->add_option("--out", *out, "output directory")->required();
+  cls->add_option("--pattern", c->pattern, "file-name pattern of the labels")->capture_default_str();
+  cls->add_option("--label", c->label, "the pattern field to name")->capture_default_str();
+  cls->add_option("--clip-frames", c->clip_frames, "clip length (frames)")->capture_default_str()->check(CLI::Range(8, 100000));
+  cls->add_option("--channels", c->channels, "convolution channels")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--steps", c->steps, "optimiser steps")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--batch", c->batch, "clips per step")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--lr", c->lr, "learning rate (cosine decay)")->capture_default_str();
+  cls->add_option("--seed", c->seed, "random seed")->capture_default_str();
+  cls->add_option("--threads", c->threads, "libtorch threads")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--max-minutes", c->max_minutes, "wall-time limit (0: none)")->capture_default_str();
+  cls->callback([c, out] {
+    std::cerr << "loading data (" << c->data_dir.string() << ")...\n";
+    train::train_classifier(*c, *out, &std::cerr);
   });
 }
 

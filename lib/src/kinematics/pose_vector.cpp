@@ -1,5 +1,6 @@
 #include "stylecast/kinematics/pose_vector.hpp"
 
+#include <Eigen/SVD>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -99,6 +100,93 @@ PoseSequence canonicalise(const Skeleton& skeleton, const PoseSequence& poses, c
 
 PoseSequence decanonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame) {
   return apply_frame(skeleton, poses, frame, true);
+}
+
+TrajectoryDims trajectory_dims(const Skeleton& skeleton) {
+  TrajectoryDims d;
+  d.forward = translation_index() + (skeleton.up_axis + 1) % 3;
+  d.side = translation_index() + (skeleton.up_axis + 2) % 3;
+  d.heading = pose_dim(skeleton.joint_count());
+  return d;
+}
+
+namespace {
+double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
+}  // namespace
+
+PoseSequence to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference,
+                      CanonicalFrame* frame_out) {
+  if (reference < 0 || reference >= poses.rows())
+    throw std::invalid_argument("to_local: reference row " + std::to_string(reference) + " outside " +
+                                std::to_string(poses.rows()) + " frames");
+  const CanonicalFrame frame = canonical_frame(skeleton, poses.row(reference));
+  if (frame_out) *frame_out = frame;
+  const PoseSequence c = canonicalise(skeleton, poses, frame);
+  const int P = pose_dim(skeleton.joint_count()), r = rotation_index(skeleton.translation_joint);
+  std::vector<double> raw(c.rows());
+  for (Eigen::Index f = 0; f < c.rows(); ++f) raw[f] = heading_rad(skeleton, c.row(f).transpose());
+  // Unwrap outwards from the reference row, whose heading is 0 by construction.
+  std::vector<double> h(c.rows());
+  h[reference] = wrap_angle(raw[reference]);
+  for (Eigen::Index f = reference + 1; f < c.rows(); ++f) h[f] = h[f - 1] + wrap_angle(raw[f] - raw[f - 1]);
+  for (Eigen::Index f = reference - 1; f >= 0; --f) h[f] = h[f + 1] + wrap_angle(raw[f] - raw[f + 1]);
+  PoseSequence out(c.rows(), P + 1);
+  out.leftCols(P) = c;
+  for (Eigen::Index f = 0; f < c.rows(); ++f) {
+    const Eigen::Matrix3d R = rotation_about_up(skeleton, -h[f]) * expmap_to_matrix(c.row(f).segment<3>(r).transpose());
+    out.row(f).segment<3>(r) = matrix_to_expmap(R).transpose();
+    out(f, P) = h[f];
+  }
+  return out;
+}
+
+PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame) {
+  const int P = pose_dim(skeleton.joint_count()), r = rotation_index(skeleton.translation_joint);
+  if (local.cols() != P + 1) throw std::invalid_argument("from_local: row width does not match the skeleton");
+  PoseSequence c = local.leftCols(P);
+  for (Eigen::Index f = 0; f < local.rows(); ++f) {
+    const Eigen::Matrix3d R =
+        rotation_about_up(skeleton, local(f, P)) * expmap_to_matrix(local.row(f).segment<3>(r).transpose());
+    c.row(f).segment<3>(r) = matrix_to_expmap(R).transpose();
+  }
+  return decanonicalise(skeleton, c, frame);
+}
+
+std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence>& sequences, int joint_count) {
+  std::vector<Eigen::Matrix3d> sum(joint_count, Eigen::Matrix3d::Zero());
+  for (const auto& rows : sequences)
+    for (Eigen::Index f = 0; f < rows.rows(); ++f)
+      for (int j = 0; j < joint_count; ++j) sum[j] += expmap_to_matrix(rows.row(f).segment<3>(rotation_index(j)).transpose());
+  std::vector<Eigen::Vector3d> out(joint_count, Eigen::Vector3d::Zero());
+  for (int j = 0; j < joint_count; ++j) {
+    // The rotation nearest the summed matrices (orthogonal Procrustes): U V^T, det +1.
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(sum[j], Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+    D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+    if (sum[j].norm() > 0) out[j] = matrix_to_expmap(svd.matrixU() * D * svd.matrixV().transpose());
+  }
+  return out;
+}
+
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse) {
+  std::vector<Eigen::Matrix3d> R(references.size());
+  for (std::size_t j = 0; j < references.size(); ++j) R[j] = expmap_to_matrix(references[j]);
+  for (Eigen::Index f = 0; f < rows.rows(); ++f)
+    for (std::size_t j = 0; j < references.size(); ++j) {
+      auto r = rows.row(f).segment<3>(rotation_index(static_cast<int>(j)));
+      const Eigen::Matrix3d M = expmap_to_matrix(r.transpose());
+      r = matrix_to_expmap(inverse ? Eigen::Matrix3d(R[j] * M) : Eigen::Matrix3d(R[j].transpose() * M)).transpose();
+    }
+}
+
+Eigen::VectorXd local_velocity(const TrajectoryDims& dims, const Eigen::Ref<const Eigen::VectorXd>& prev,
+                               const Eigen::Ref<const Eigen::VectorXd>& cur) {
+  Eigen::VectorXd v = cur - prev;
+  const double c = std::cos(prev[dims.heading]), s = std::sin(prev[dims.heading]);
+  const double df = v[dims.forward], ds = v[dims.side];
+  v[dims.forward] = c * df + s * ds;  // Rup(-h): the inverse of cos/sin in heading_rad's sense
+  v[dims.side] = -s * df + c * ds;
+  return v;
 }
 
 }  // namespace stylecast::kinematics

@@ -39,6 +39,14 @@ struct MotionModel::Impl {
   std::filesystem::path source;  // the directory it was loaded from (for messages)
   int dims = 0;                  // D
   torch::Tensor mean, std, velocity_std;  // (D)
+  // Local motion: modelled indices of the trajectory dims (-1 otherwise) and the mask that
+  // removes them from the pose features (they depend on the reference frame).
+  int traj_forward = -1, traj_side = -1, traj_heading = -1;
+  torch::Tensor pose_mask;                 // (D): 0 at trajectory dims, else 1
+  torch::Tensor onehot_forward, onehot_side;  // (D)
+  bool local() const { return traj_heading >= 0; }
+  /// Rotates the horizontal components of velocities v (..., D) by angle (...) about up.
+  torch::Tensor rotate_horizontal(const torch::Tensor& v, const torch::Tensor& angle) const;
   // mutable: forward() of torch modules is non-const, inference on a const model is not a mutation.
   mutable PolicyNet policy{nullptr};
   mutable BehaviorEncoder behavior{nullptr};
@@ -50,23 +58,32 @@ struct MotionModel::Impl {
   // ---- tensor API (training and inference) ----
   /// (B, T, D) raw poses -> (T, B, 2D) network input: normalised pose ++ normalised velocity.
   /// The velocity of frame 0 is poses[0] - previous (zero when `previous` is undefined).
+  /// Local motion: trajectory dims masked out of the pose part, velocities in the previous
+  /// frame's heading frame (kinematics::local_velocity).
   torch::Tensor features(const torch::Tensor& poses, const torch::Tensor& previous = {}) const;
   /// (B, L, D) demonstrations (canonicalised to their first frame) -> (mean, logvar), (B, Z).
   std::pair<torch::Tensor, torch::Tensor> encode_behavior(const torch::Tensor& demo) const;
   /// (B, T, D) history -> encoder state (1, B, H).
   torch::Tensor encode_state(const torch::Tensor& history) const;
   /// Window after window from encoder state h, last pose and last velocity (B, D), b (B, Z):
-  /// (B, frames, D) raw poses. Each window's frames are fed back into the encoder.
+  /// (B, frames, D) raw poses. Each window's frames are fed back into the encoder. With local
+  /// motion the velocity is local (as features() computes it) and integrated in the world.
   torch::Tensor rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity, const torch::Tensor& b,
                         int frames) const;
   /// rollout() from a history (B, T, D): last velocity = last frame - the one before.
   torch::Tensor rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames) const;
 
   // ---- Eigen glue ----
-  /// Canonical-layout poses (T, P) -> modelled dims (T, D) float tensor.
+  /// Last velocity (B, D) of a history (B, T, D): zero for one frame, local with local motion.
+  torch::Tensor last_velocity(const torch::Tensor& history) const;
+  /// Rows of model_dim() values (T, model_dim) -> modelled dims (T, D) float tensor.
   torch::Tensor modelled(const PoseSequence& poses) const;
   /// Canonicalised (when configured) demo, first demo_length frames -> modelled (1, L, D).
   torch::Tensor demo_tensor(const PoseSequence& demo) const;
+  /// World poses -> the rows the networks read (canonicalised / local to row `reference`).
+  PoseSequence model_rows(const PoseSequence& poses, Eigen::Index reference, kinematics::CanonicalFrame* frame) const;
+  /// Inverse of model_rows for generated rows.
+  PoseSequence world_rows(const PoseSequence& rows, const kinematics::CanonicalFrame& frame) const;
 };
 
 struct PolicyState::Data {

@@ -1,5 +1,6 @@
 // MotionModel: networks, inference, the model directory (model.json + weights.pt).
 // One translation unit on purpose: every TU that includes torch costs ~20 s to compile.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -7,6 +8,7 @@
 #include <stdexcept>
 
 #include "model_impl.hpp"
+#include "model_json.hpp"
 #include "stylecast/common/error.hpp"
 
 namespace stylecast::model {
@@ -42,7 +44,7 @@ void write_displacements(const torch::Tensor& gen, const torch::Tensor& last, co
 void validate_info(const ModelInfo& info) {
   info.skeleton.validate();
   const auto& n = info.normalisation;
-  const int P = info.pose_dim();
+  const int P = info.model_dim();
   const auto D = static_cast<Eigen::Index>(n.dims.size());
   if (D == 0) throw std::invalid_argument("model: no modelled dimensions");
   if (n.mean.size() != D || n.std.size() != D || n.velocity_std.size() != D)
@@ -58,6 +60,22 @@ void validate_info(const ModelInfo& info) {
       c.demo_length < 2 || c.demo_min < 2)
     throw std::invalid_argument("model: configuration sizes must be positive (history, demo_length >= 2)");
   if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
+  if (c.local_motion && !c.canonicalise) throw std::invalid_argument("model: local_motion needs canonicalise");
+  if (!n.rotation_references.empty() && static_cast<int>(n.rotation_references.size()) != info.skeleton.joint_count())
+    throw std::invalid_argument("model: one rotation reference per joint");
+  for (const auto& r : n.rotation_references)
+    if (!r.allFinite()) throw std::invalid_argument("model: rotation references must be finite");
+  if (c.local_motion) {
+    const auto t = kinematics::trajectory_dims(info.skeleton);
+    for (int k : {t.forward, t.side, t.heading})
+      if (std::find(n.dims.begin(), n.dims.end(), k) == n.dims.end())
+        throw std::invalid_argument("model: local motion needs the trajectory dims modelled (dim " +
+                                    std::to_string(k) + " is not)");
+  }
+}
+
+int modelled_index(const std::vector<int>& dims, int k) {
+  return static_cast<int>(std::find(dims.begin(), dims.end(), k) - dims.begin());
 }
 
 }  // namespace
@@ -94,6 +112,19 @@ MotionModel::Impl::Impl(ModelInfo info_in, std::uint64_t seed) : info(std::move(
   mean = to_tensor(info.normalisation.mean);
   std = to_tensor(info.normalisation.std);
   velocity_std = to_tensor(info.normalisation.velocity_std);
+  pose_mask = torch::ones({dims});
+  if (info.config.local_motion) {
+    const auto t = kinematics::trajectory_dims(info.skeleton);
+    const auto& d = info.normalisation.dims;
+    traj_forward = modelled_index(d, t.forward);
+    traj_side = modelled_index(d, t.side);
+    traj_heading = modelled_index(d, t.heading);
+    for (int k : {traj_forward, traj_side, traj_heading}) pose_mask[k] = 0.0f;
+    onehot_forward = torch::zeros({dims});
+    onehot_forward[traj_forward] = 1.0f;
+    onehot_side = torch::zeros({dims});
+    onehot_side[traj_side] = 1.0f;
+  }
   torch::manual_seed(seed);
   policy = PolicyNet(dims, info.config.hidden, info.config.latent);
   behavior = BehaviorEncoder(dims, info.config.behavior_hidden, info.config.latent);
@@ -112,13 +143,34 @@ std::vector<torch::Tensor> MotionModel::Impl::parameters() const {
   return out;
 }
 
+torch::Tensor MotionModel::Impl::rotate_horizontal(const torch::Tensor& v, const torch::Tensor& angle) const {
+  const torch::Tensor vf = v.select(-1, traj_forward), vs = v.select(-1, traj_side);
+  const torch::Tensor c = torch::cos(angle), s = torch::sin(angle);
+  const torch::Tensor nf = c * vf - s * vs, ns = s * vf + c * vs;
+  return v + (nf - vf).unsqueeze(-1) * onehot_forward + (ns - vs).unsqueeze(-1) * onehot_side;
+}
+
 torch::Tensor MotionModel::Impl::features(const torch::Tensor& poses, const torch::Tensor& previous) const {
   using torch::indexing::Slice;
   torch::Tensor prev = previous.defined() ? previous.unsqueeze(1) : poses.index({Slice(), Slice(0, 1)});
   torch::Tensor shifted = torch::cat({prev, poses.index({Slice(), Slice(0, -1)})}, 1);
-  torch::Tensor vel = (poses - shifted) / velocity_std;
-  torch::Tensor x = torch::cat({(poses - mean) / std, vel}, 2);  // (B, T, 2D)
+  torch::Tensor vel = poses - shifted;
+  torch::Tensor pose = (poses - mean) / std;
+  if (local()) {
+    vel = rotate_horizontal(vel, -shifted.select(-1, traj_heading));
+    pose = pose * pose_mask;
+  }
+  torch::Tensor x = torch::cat({pose, vel / velocity_std}, 2);  // (B, T, 2D)
   return x.transpose(0, 1).contiguous();
+}
+
+torch::Tensor MotionModel::Impl::last_velocity(const torch::Tensor& history) const {
+  const long T = history.size(1);
+  torch::Tensor last = history.select(1, T - 1);
+  if (T < 2) return torch::zeros_like(last);
+  torch::Tensor prev = history.select(1, T - 2);
+  torch::Tensor v = last - prev;
+  return local() ? rotate_horizontal(v, -prev.select(-1, traj_heading)) : v;
 }
 
 std::pair<torch::Tensor, torch::Tensor> MotionModel::Impl::encode_behavior(const torch::Tensor& demo) const {
@@ -144,10 +196,13 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
     torch::Tensor window_start = pose;
     std::vector<torch::Tensor> window;
     for (int k = 0; k < m; ++k) {
-      torch::Tensor x = torch::cat({(pose - mean) / std, velocity / velocity_std, b}, 1);
+      torch::Tensor p = (pose - mean) / std;
+      if (local()) p = p * pose_mask;
+      torch::Tensor x = torch::cat({p, velocity / velocity_std, b}, 1);
       hd = policy->decoder->forward(x, hd);
       velocity = policy->head->forward(hd) * velocity_std;
-      pose = pose + velocity;
+      // Local motion: the velocity is in the current pose's heading frame.
+      pose = pose + (local() ? rotate_horizontal(velocity, pose.select(-1, traj_heading)) : velocity);
       window.push_back(pose);
     }
     torch::Tensor w = torch::stack(window, 1);  // (B, m, D)
@@ -160,9 +215,7 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
 torch::Tensor MotionModel::Impl::rollout_from(const torch::Tensor& history, const torch::Tensor& b,
                                               int frames) const {
   const long T = history.size(1);
-  torch::Tensor last = history.select(1, T - 1);
-  torch::Tensor velocity = T > 1 ? last - history.select(1, T - 2) : torch::zeros_like(last);
-  return rollout(encode_state(history), last, velocity, b, frames);
+  return rollout(encode_state(history), history.select(1, T - 1), last_velocity(history), b, frames);
 }
 
 torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {
@@ -176,10 +229,41 @@ torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {
 
 torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const {
   const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info.config.demo_length);
-  PoseSequence demo = demo_in.topRows(L);
-  if (info.config.canonicalise)
-    demo = kinematics::canonicalise(info.skeleton, demo, kinematics::canonical_frame(info.skeleton, demo.row(0)));
-  return modelled(demo).unsqueeze(0);
+  return modelled(model_rows(demo_in.topRows(L), 0, nullptr)).unsqueeze(0);
+}
+
+PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
+                        kinematics::CanonicalFrame* frame) {
+  PoseSequence rows;
+  if (!info.config.canonicalise) {
+    rows = poses;
+  } else if (info.config.local_motion) {
+    rows = kinematics::to_local(info.skeleton, poses, reference, frame);
+  } else {
+    const auto f = kinematics::canonical_frame(info.skeleton, poses.row(reference));
+    if (frame) *frame = f;
+    rows = kinematics::canonicalise(info.skeleton, poses, f);
+  }
+  if (!info.normalisation.rotation_references.empty())
+    kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
+  return rows;
+}
+
+PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame) {
+  if (!info.normalisation.rotation_references.empty())
+    kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
+  if (!info.config.canonicalise) return rows;
+  if (info.config.local_motion) return kinematics::from_local(info.skeleton, rows, frame);
+  return kinematics::decanonicalise(info.skeleton, rows, frame);
+}
+
+PoseSequence MotionModel::Impl::model_rows(const PoseSequence& poses, Eigen::Index reference,
+                                           kinematics::CanonicalFrame* frame) const {
+  return model::model_rows(info, poses, reference, frame);
+}
+
+PoseSequence MotionModel::Impl::world_rows(const PoseSequence& rows, const kinematics::CanonicalFrame& frame) const {
+  return model::world_rows(info, rows, frame);
 }
 
 void check_poses(const ModelInfo& info, const PoseSequence& poses, const char* what, int min_frames) {
@@ -255,13 +339,9 @@ PoseSequence MotionModel::rollout(const PoseSequence& history_in, const Eigen::V
                                 std::to_string(info.config.latent));
   if (frames < 0) throw std::invalid_argument("rollout: negative frame count");
   const Eigen::Index T = std::min<Eigen::Index>(history_in.rows(), info.config.history);
-  PoseSequence history = history_in.bottomRows(T);
   kinematics::CanonicalFrame frame;
-  if (info.config.canonicalise) {
-    frame = kinematics::canonical_frame(info.skeleton, history.row(T - 1));
-    history = kinematics::canonicalise(info.skeleton, history, frame);
-  }
-  PoseSequence out(frames, info.pose_dim());
+  const PoseSequence history = impl_->model_rows(history_in.bottomRows(T), T - 1, &frame);
+  PoseSequence out(frames, info.model_dim());
   for (int f = 0; f < frames; ++f) out.row(f) = history.row(T - 1);
   if (frames == 0) return out;
   {
@@ -270,8 +350,7 @@ PoseSequence MotionModel::rollout(const PoseSequence& history_in, const Eigen::V
     torch::Tensor gen = impl_->rollout_from(x.unsqueeze(0), to_tensor(b).unsqueeze(0), frames).squeeze(0);
     write_displacements(gen, x[T - 1], info.normalisation.dims, out);
   }
-  if (info.config.canonicalise) out = kinematics::decanonicalise(info.skeleton, out, frame);
-  return out;
+  return impl_->world_rows(out, frame);
 }
 
 PoseSequence MotionModel::predict(const PoseSequence& history, int frames) const {
@@ -287,7 +366,7 @@ PoseSequence MotionModel::generate(const PoseSequence& initial, const PoseSequen
 PolicyState MotionModel::new_state() const {
   PolicyState s;
   s.data().recent.resize(0, impl_->info.pose_dim());
-  if (!impl_->info.config.canonicalise) s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
+  if (impl_->info.incremental()) s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
   return s;
 }
 
@@ -300,11 +379,16 @@ void MotionModel::observe(PolicyState& state, const Eigen::Ref<const Eigen::Vect
   auto& d = state.data();
   if (d.recent.cols() != info.pose_dim()) d = new_state().data();
   const Eigen::Index n = d.recent.rows();
-  if (!info.config.canonicalise) {
+  if (info.incremental()) {
+    // Features of this frame after the previous one, both relative to the previous frame
+    // (they are frame-invariant, so any reference gives the same values).
     torch::NoGradGuard no_grad;
-    PoseSequence row = pose.transpose();
-    torch::Tensor cur = impl_->modelled(row).unsqueeze(0);  // (1, 1, D)
-    torch::Tensor prev = n > 0 ? impl_->modelled(d.recent.bottomRows(1)) : torch::Tensor();  // (1, D)
+    PoseSequence pair(n > 0 ? 2 : 1, info.pose_dim());
+    if (n > 0) pair.row(0) = d.recent.row(n - 1);
+    pair.row(pair.rows() - 1) = pose.transpose();
+    const PoseSequence rows = impl_->model_rows(pair, 0, nullptr);
+    torch::Tensor cur = impl_->modelled(rows.bottomRows(1)).unsqueeze(0);             // (1, 1, D)
+    torch::Tensor prev = n > 0 ? impl_->modelled(rows.topRows(1)) : torch::Tensor();  // (1, D)
     d.h = std::get<1>(impl_->policy->encoder->forward(impl_->features(cur, prev), d.h));
   }
   if (n < info.config.history) {
@@ -321,19 +405,21 @@ PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorX
   const auto& info = impl_->info;
   const auto& d = state.data();
   if (d.count < 1) throw std::invalid_argument("rollout: the state has observed no frame");
-  if (info.config.canonicalise || !d.h.defined()) return rollout(d.recent, b, frames);
+  if (!info.incremental() || !d.h.defined()) return rollout(d.recent, b, frames);
   if (b.size() != info.config.latent) throw std::invalid_argument("rollout: b has the wrong size");
-  const Eigen::Index T = d.recent.rows();
-  PoseSequence out(frames, info.pose_dim());
-  for (int f = 0; f < frames; ++f) out.row(f) = d.recent.row(T - 1);
-  if (frames == 0) return out;
+  const Eigen::Index T = d.recent.rows(), k = std::min<Eigen::Index>(T, 2);
+  kinematics::CanonicalFrame frame;
+  const PoseSequence rows = impl_->model_rows(d.recent.bottomRows(k), k - 1, &frame);
+  PoseSequence out(frames, info.model_dim());
+  for (int f = 0; f < frames; ++f) out.row(f) = rows.row(k - 1);
+  if (frames == 0) return impl_->world_rows(out, frame);
   torch::NoGradGuard no_grad;
-  torch::Tensor last2 = impl_->modelled(d.recent.bottomRows(std::min<Eigen::Index>(T, 2)));
-  torch::Tensor last = last2[last2.size(0) - 1].unsqueeze(0);
-  torch::Tensor vel = T > 1 ? last - last2[0].unsqueeze(0) : torch::zeros_like(last);
-  torch::Tensor gen = impl_->rollout(d.h, last, vel, to_tensor(b).unsqueeze(0), frames).squeeze(0);
+  torch::Tensor last2 = impl_->modelled(rows).unsqueeze(0);  // (1, k, D)
+  torch::Tensor last = last2.select(1, k - 1);
+  torch::Tensor gen =
+      impl_->rollout(d.h, last, impl_->last_velocity(last2), to_tensor(b).unsqueeze(0), frames).squeeze(0);
   write_displacements(gen, last.squeeze(0), info.normalisation.dims, out);
-  return out;
+  return impl_->world_rows(out, frame);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -348,7 +434,34 @@ Eigen::VectorXf json_vec(const json& j) {
   return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
 
-json skeleton_json(const kinematics::Skeleton& s) {
+json config_json(const ModelConfig& c) {
+  return {{"hidden", c.hidden},           {"behavior_hidden", c.behavior_hidden},
+          {"latent", c.latent},           {"history", c.history},
+          {"window", c.window},           {"horizon", c.horizon},
+          {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
+          {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
+          {"local_motion", c.local_motion}};
+}
+
+ModelConfig json_config(const json& j) {
+  ModelConfig c;
+  c.hidden = j.at("hidden").get<int>();
+  c.behavior_hidden = j.at("behavior_hidden").get<int>();
+  c.latent = j.at("latent").get<int>();
+  c.history = j.at("history").get<int>();
+  c.window = j.at("window").get<int>();
+  c.horizon = j.at("horizon").get<int>();
+  c.demo_length = j.at("demo_length").get<int>();
+  c.demo_min = j.at("demo_min").get<int>();
+  c.canonicalise = j.at("canonicalise").get<bool>();
+  c.drop_global = j.at("drop_global").get<bool>();
+  c.local_motion = j.value("local_motion", false);  // absent in the first models
+  return c;
+}
+
+}  // namespace
+
+json skeleton_to_json(const kinematics::Skeleton& s) {
   json joints = json::array();
   for (int j = 0; j < s.joint_count(); ++j) {
     json joint{{"name", s.joint_names[j]},
@@ -365,7 +478,7 @@ json skeleton_json(const kinematics::Skeleton& s) {
           {"stable_id", std::to_string(s.stable_id())}};
 }
 
-kinematics::Skeleton json_skeleton(const json& j) {
+kinematics::Skeleton skeleton_from_json(const json& j) {
   kinematics::Skeleton s;
   for (const auto& joint : j.at("joints")) {
     s.joint_names.push_back(joint.at("name").get<std::string>());
@@ -391,31 +504,6 @@ kinematics::Skeleton json_skeleton(const json& j) {
   return s;
 }
 
-json config_json(const ModelConfig& c) {
-  return {{"hidden", c.hidden},           {"behavior_hidden", c.behavior_hidden},
-          {"latent", c.latent},           {"history", c.history},
-          {"window", c.window},           {"horizon", c.horizon},
-          {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
-          {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global}};
-}
-
-ModelConfig json_config(const json& j) {
-  ModelConfig c;
-  c.hidden = j.at("hidden").get<int>();
-  c.behavior_hidden = j.at("behavior_hidden").get<int>();
-  c.latent = j.at("latent").get<int>();
-  c.history = j.at("history").get<int>();
-  c.window = j.at("window").get<int>();
-  c.horizon = j.at("horizon").get<int>();
-  c.demo_length = j.at("demo_length").get<int>();
-  c.demo_min = j.at("demo_min").get<int>();
-  c.canonicalise = j.at("canonicalise").get<bool>();
-  c.drop_global = j.at("drop_global").get<bool>();
-  return c;
-}
-
-}  // namespace
-
 void MotionModel::save(const std::filesystem::path& dir) const {
   const auto& info = impl_->info;
   std::error_code ec;
@@ -424,7 +512,7 @@ void MotionModel::save(const std::filesystem::path& dir) const {
   json j{{"format", "stylecast-motion-model"},
          {"format_version", kFormatVersion},
          {"frame_time_s", info.frame_time_s},
-         {"skeleton", skeleton_json(info.skeleton)},
+         {"skeleton", skeleton_to_json(info.skeleton)},
          {"config", config_json(info.config)},
          {"parameters", parameter_count()},
          {"normalisation",
@@ -432,6 +520,11 @@ void MotionModel::save(const std::filesystem::path& dir) const {
            {"mean", vec_json(info.normalisation.mean)},
            {"std", vec_json(info.normalisation.std)},
            {"velocity_std", vec_json(info.normalisation.velocity_std)}}}};
+  if (!info.normalisation.rotation_references.empty()) {
+    json refs = json::array();
+    for (const auto& r : info.normalisation.rotation_references) refs.push_back({r.x(), r.y(), r.z()});
+    j["normalisation"]["rotation_references"] = refs;
+  }
   try {
     j["training"] = json::parse(info.training_json);
   } catch (const json::exception&) {
@@ -471,7 +564,7 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
       throw std::invalid_argument("format version " + std::to_string(info.format_version) + ", this build reads " +
                                   std::to_string(kFormatVersion));
     info.frame_time_s = j.at("frame_time_s").get<double>();
-    info.skeleton = json_skeleton(j.at("skeleton"));
+    info.skeleton = skeleton_from_json(j.at("skeleton"));
     if (j.at("skeleton").contains("stable_id") &&
         j.at("skeleton").at("stable_id").get<std::string>() != std::to_string(info.skeleton.stable_id()))
       throw std::invalid_argument("skeleton stable_id does not match its joints (edited or corrupt)");
@@ -481,6 +574,12 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
     info.normalisation.mean = json_vec(n.at("mean"));
     info.normalisation.std = json_vec(n.at("std"));
     info.normalisation.velocity_std = json_vec(n.at("velocity_std"));
+    if (n.contains("rotation_references"))
+      for (const auto& r : n.at("rotation_references")) {
+        const auto v = r.get<std::vector<double>>();
+        if (v.size() != 3) throw std::invalid_argument("a rotation reference needs 3 values");
+        info.normalisation.rotation_references.emplace_back(v[0], v[1], v[2]);
+      }
     info.training_json = j.contains("training") ? j.at("training").dump() : "{}";
     validate_info(info);
   } catch (const json::exception& e) {

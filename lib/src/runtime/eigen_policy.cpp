@@ -91,6 +91,15 @@ class EigenPredictor final : public Predictor {
     mean_ = n.mean;
     std_ = n.std;
     vstd_ = n.velocity_std;
+    mask_ = VecF::Ones(D_);
+    if (info_.config.canonicalise && info_.config.local_motion) {
+      const auto t = kinematics::trajectory_dims(info_.skeleton);
+      auto index = [&](int k) { return static_cast<int>(std::find(dims_.begin(), dims_.end(), k) - dims_.begin()); };
+      tf_ = index(t.forward);
+      ts_ = index(t.side);
+      th_ = index(t.heading);
+      mask_[tf_] = mask_[ts_] = mask_[th_] = 0.0f;
+    }
     // Canonicalisation moves the translation joint's position and rotation only.
     const int tj = info_.skeleton.translation_joint;
     for (int d = 0; d < D_; ++d) {
@@ -136,7 +145,7 @@ class EigenPredictor final : public Predictor {
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
     s->recent.resize(0, info_.pose_dim());
-    if (!info_.config.canonicalise) s->h = VecF::Zero(info_.config.hidden);
+    if (info_.incremental()) s->h = VecF::Zero(info_.config.hidden);
     return s;
   }
 
@@ -147,12 +156,15 @@ class EigenPredictor final : public Predictor {
                                   std::to_string(info_.pose_dim()));
     if (!pose.allFinite()) throw std::invalid_argument("observe: pose is not finite");
     const Eigen::Index n = s.recent.rows();
-    if (!info_.config.canonicalise) {
-      const VecF cur = modelled(pose);
-      const VecF prev = n > 0 ? modelled(s.recent.row(n - 1).transpose()) : cur;
+    if (info_.incremental()) {
+      // This frame after the previous one, both relative to the previous (frame-invariant).
+      PoseSequence pair(n > 0 ? 2 : 1, info_.pose_dim());
+      if (n > 0) pair.row(0) = s.recent.row(n - 1);
+      pair.row(pair.rows() - 1) = pose.transpose();
+      const MatF M = modelled_rows(model_rows(pair, 0, nullptr));
       VecF x(2 * D_);
-      x.head(D_) = (cur - mean_).cwiseQuotient(std_);
-      x.tail(D_) = (cur - prev).cwiseQuotient(vstd_);
+      x.head(D_) = pose_features(M.col(M.cols() - 1));
+      x.tail(D_) = velocity_features(M.col(0), M.col(M.cols() - 1));
       s.pending.push_back(std::move(x));
       if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
     }
@@ -171,15 +183,12 @@ class EigenPredictor final : public Predictor {
       throw std::invalid_argument("encode_behavior: needs >= 2 finite frames of " + std::to_string(info_.pose_dim()) +
                                   " values");
     const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info_.config.demo_length);
-    PoseSequence demo = demo_in.topRows(L);
-    if (info_.config.canonicalise)
-      demo = kinematics::canonicalise(info_.skeleton, demo, kinematics::canonical_frame(info_.skeleton, demo.row(0)));
-    const MatF M = modelled_rows(demo);  // D x L
+    const MatF M = modelled_rows(model_rows(demo_in.topRows(L), 0, nullptr));  // D x L
     MatF h = MatF::Zero(behavior_.hidden, 1), gi, gh;
     VecF x(2 * D_);
     for (Eigen::Index t = 0; t < L; ++t) {
-      x.head(D_) = (M.col(t) - mean_).cwiseQuotient(std_);
-      x.tail(D_) = t > 0 ? VecF((M.col(t) - M.col(t - 1)).cwiseQuotient(vstd_)) : VecF::Zero(D_);
+      x.head(D_) = pose_features(M.col(t));
+      x.tail(D_) = velocity_features(M.col(t > 0 ? t - 1 : 0), M.col(t));
       behavior_.step(x, h, gi, gh);
     }
     const VecF stats = behavior_head_w_ * h.col(0) + behavior_head_b_;
@@ -220,8 +229,37 @@ class EigenPredictor final : public Predictor {
     return m;
   }
 
+  bool local() const { return th_ >= 0; }
+
+  PoseSequence model_rows(const PoseSequence& poses, Eigen::Index reference, kinematics::CanonicalFrame* frame) const {
+    return model::model_rows(info_, poses, reference, frame);
+  }
+  PoseSequence world_rows(const PoseSequence& rows, const kinematics::CanonicalFrame& frame) const {
+    return model::world_rows(info_, rows, frame);
+  }
+
+  /// Rotates the horizontal components of every column of v by angle[column] about up.
+  template <typename V, typename A>
+  void rotate_horizontal(V&& v, const A& angle) const {
+    for (Eigen::Index i = 0; i < v.cols(); ++i) {
+      const float c = std::cos(angle[i]), s = std::sin(angle[i]);
+      const float f = v(tf_, i), d = v(ts_, i);
+      v(tf_, i) = c * f - s * d;
+      v(ts_, i) = s * f + c * d;
+    }
+  }
+  VecF pose_features(const VecF& pose) const { return (pose - mean_).cwiseQuotient(std_).cwiseProduct(mask_); }
+  /// Velocity of `cur` after `prev` (local to prev's heading with local motion), raw and
+  /// normalised as the networks read it.
+  VecF local_delta(const VecF& prev, const VecF& cur) const {
+    MatF v = cur - prev;
+    if (local()) rotate_horizontal(v, Eigen::VectorXf::Constant(1, -prev[th_]));
+    return v.col(0);
+  }
+  VecF velocity_features(const VecF& prev, const VecF& cur) const { return local_delta(prev, cur).cwiseQuotient(vstd_); }
+
   void features_into(const MatF& pose, const MatF& velocity, MatF& x) const {  // pose, velocity: D x B
-    x.topRows(D_) = (pose.array().colwise() - mean_.array()).colwise() / std_.array();
+    x.topRows(D_) = ((pose.array().colwise() - mean_.array()).colwise() / std_.array()).colwise() * mask_.array();
     x.middleRows(D_, D_) = velocity.array().colwise() / vstd_.array();
   }
 
@@ -287,28 +325,25 @@ class EigenPredictor final : public Predictor {
     if (B <= 0) return;
     const auto& cfg = info_.config;
     const int H = cfg.hidden, Z = cfg.latent, m = cfg.window;
-    const bool canonical = cfg.canonicalise;
+    // Old canonicalising models (no local motion) re-encode their history every window.
+    const bool canonical = !info_.incremental();
     {
       std::vector<const EigenState*> batch;
       for (std::size_t i = lo; i < hi; ++i) batch.push_back(static_cast<const EigenState*>(states[i]));
       if (canonical) project_frames(batch);
       else flush_pending(batch);
     }
-    // Per subject: history (canonicalised), its base pose (held dims), frame.
+    // Per subject: history (in the model's rows, relative to the last frame), its frame.
     std::vector<PoseSequence> hist(B);
     std::vector<kinematics::CanonicalFrame> frame(B);
     std::vector<MatF> M(B);  // D x T
     int T_max = 0;
     for (int i = 0; i < B; ++i) {
       const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), cfg.history);
-      hist[i] = s.recent.bottomRows(T);
-      if (canonical) {
-        frame[i] = kinematics::canonical_frame(info_.skeleton, hist[i].row(T - 1));
-        hist[i] = kinematics::canonicalise(info_.skeleton, hist[i], frame[i]);
-      }
-      // Only the encoder (canonical) needs every frame; otherwise the last two.
-      M[i] = modelled_rows(canonical ? hist[i] : PoseSequence(hist[i].bottomRows(std::min<Eigen::Index>(T, 2))));
+      // Only the re-encoding path needs every frame; otherwise the last two.
+      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), canonical ? cfg.history : 2);
+      hist[i] = model_rows(s.recent.bottomRows(T), T - 1, &frame[i]);
+      M[i] = modelled_rows(hist[i]);
       T_max = std::max<int>(T_max, static_cast<int>(T));
     }
     MatF h(H, B), gi, gh, x(2 * D_ + Z, B);
@@ -317,7 +352,7 @@ class EigenPredictor final : public Predictor {
       const MatF& Mi = M[i];
       const Eigen::Index T = Mi.cols();
       pose.col(i) = Mi.col(T - 1);
-      velocity.col(i) = T > 1 ? VecF(Mi.col(T - 1) - Mi.col(T - 2)) : VecF::Zero(D_);
+      velocity.col(i) = T > 1 ? local_delta(Mi.col(T - 2), Mi.col(T - 1)) : VecF::Zero(D_);
       x.col(i).tail(Z) = *styles[lo + i];
     }
     if (canonical) {
@@ -367,28 +402,34 @@ class EigenPredictor final : public Predictor {
         head_out.noalias() = head_w_ * hd;
         head_out.colwise() += head_b_;
         velocity = head_out.array().colwise() * vstd_.array();
-        pose += velocity;
+        if (local()) {  // local velocity: into the world through the current heading
+          MatF step = velocity;
+          rotate_horizontal(step, VecF(pose.row(th_).transpose()));
+          pose += step;
+        } else {
+          pose += velocity;
+        }
         generated.push_back(pose);
       }
       if (done + m < frames) {  // feed the window back into the encoder
         for (int k = 0; k < m; ++k) {
           const MatF& cur = generated[done + k];
           const MatF& prev = k > 0 ? generated[done + k - 1] : window_start;
-          xe.topRows(D_) = (cur.array().colwise() - mean_.array()).colwise() / std_.array();
-          xe.bottomRows(D_) = (cur - prev).array().colwise() / vstd_.array();
+          MatF v = cur - prev;
+          if (local()) rotate_horizontal(v, VecF(-prev.row(th_).transpose()));
+          features_into(cur, v, xe);
           encoder_.step(xe, h, gi, gh);
         }
       }
     }
     for (int i = 0; i < B; ++i) {
       const Eigen::Index T = hist[i].rows();
-      PoseSequence o(frames, info_.pose_dim());
+      PoseSequence o(frames, info_.model_dim());
       for (int f = 0; f < frames; ++f) {
         o.row(f) = hist[i].row(T - 1);
         for (int d = 0; d < D_; ++d) o(f, dims_[d]) = generated[f](d, i);
       }
-      if (canonical) o = kinematics::decanonicalise(info_.skeleton, o, frame[i]);
-      out[lo + i] = std::move(o);
+      out[lo + i] = world_rows(o, frame[i]);
     }
   }
 
@@ -401,6 +442,8 @@ class EigenPredictor final : public Predictor {
   std::vector<int> dims_;
   int D_ = 0;
   VecF mean_, std_, vstd_;
+  VecF mask_;                        // 0 at the trajectory dims of local-motion models
+  int tf_ = -1, ts_ = -1, th_ = -1;  // their modelled indices (forward, side, heading)
   std::vector<int> variant_, invariant_;  // modelled dims moved / not moved by canonicalisation
   MatF w_var_, w_inv_pose_, w_inv_vel_;   // columns of the encoder's W_ih for them
 };

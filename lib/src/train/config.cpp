@@ -18,6 +18,13 @@ namespace {
 
 std::size_t line_of(const YAML::Node& n) { return n.Mark().line >= 0 ? static_cast<std::size_t>(n.Mark().line) + 1 : 0; }
 
+// YAML allows any node as a mapping key ("? [a, b]: 1"); a config key is a plain name.
+std::string key_text(const YAML::Node& key, const std::string& source) {
+  if (!key.IsScalar())
+    throw InputError(source, line_of(key), "a key must be a plain name (not empty, a list or a mapping)");
+  return key.Scalar();
+}
+
 class Reader {
  public:
   Reader(std::string source) : source_(std::move(source)) {}
@@ -27,7 +34,7 @@ class Reader {
     if (!n) return;
     if (!n.IsMap()) throw InputError(source_, line_of(n), "'" + name + "' must be a mapping");
     for (const auto& kv : n) {
-      const auto key = kv.first.as<std::string>();
+      const auto key = key_text(kv.first, source_);
       if (!keys.count(key)) {
         std::string known;
         for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
@@ -74,16 +81,16 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   }
   if (!root.IsMap()) throw InputError(src, "expected a mapping with data, model and train sections");
   for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = key_text(kv.first, src);
     if (key != "data" && key != "model" && key != "train")
       throw InputError(src, line_of(kv.first), "unknown section '" + key + "' (known: data, model, train)");
   }
   Reader r(src);
   r.section(root, "data", {"kind", "dir", "subjects", "actions", "leak_free", "val_subjects", "val_fraction",
-                           "pattern", "test_fraction", "val_takes_fraction"});
+                           "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
-                            "demo_min", "canonicalise", "drop_global"});
-  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "lambda_info", "info_loss",
+                            "demo_min", "canonicalise", "drop_global", "local_motion"});
+  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "lambda_info", "info_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
   auto& d = c.data;
@@ -102,6 +109,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "data", "pattern", d.pattern);
   r.get(root, "data", "test_fraction", d.test_fraction);
   r.get(root, "data", "val_takes_fraction", d.bvh_val_fraction);
+  r.get(root, "data", "exclude_styles", d.exclude_styles);
 
   auto& m = c.model;
   const bool h36m = is_h36m_kind(d.kind);
@@ -113,6 +121,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   m.demo_min = h36m ? 25 : 30;
   m.canonicalise = !h36m;
   m.drop_global = h36m;
+  m.local_motion = !h36m;
   r.get(root, "model", "hidden", m.hidden);
   r.get(root, "model", "behavior_hidden", m.behavior_hidden);
   r.get(root, "model", "latent", m.latent);
@@ -123,6 +132,8 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "model", "demo_min", m.demo_min);
   r.get(root, "model", "canonicalise", m.canonicalise);
   r.get(root, "model", "drop_global", m.drop_global);
+  r.get(root, "model", "local_motion", m.local_motion);
+  if (m.local_motion && !m.canonicalise) throw InputError(src, "model.local_motion needs model.canonicalise");
   for (auto [name, v] : {std::pair{"model.hidden", m.hidden}, {"model.behavior_hidden", m.behavior_hidden},
                          {"model.latent", m.latent}, {"model.window", m.window}, {"model.horizon", m.horizon}})
     r.positive(name, v);
@@ -139,6 +150,10 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "train", "clip", t.clip);
   r.get(root, "train", "lambda_info", t.lambda_info);
   r.get(root, "train", "info_loss", t.info_loss);
+  r.get(root, "train", "lambda_style", t.lambda_style);
+  r.get(root, "train", "history_max", t.history_max);
+  if (t.history_max != 0 && t.history_max < m.history)
+    throw InputError(src, "train.history_max must be 0 (model.history) or >= model.history");
   if (t.info_loss != "l2" && t.info_loss != "contrastive")
     throw InputError(src, "train.info_loss must be l2 or contrastive, got '" + t.info_loss + "'");
   r.get(root, "train", "beta_kl", t.beta_kl);
@@ -163,8 +178,8 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                          {"train.threads", double(t.threads)}, {"train.log_every", double(t.log_every)},
                          {"train.checkpoint_every", double(t.checkpoint_every)}})
     r.positive(name, v);
-  if (t.lambda_info < 0 || t.beta_kl < 0 || t.clip < 0 || t.max_minutes < 0)
-    throw InputError(src, "train: lambda_info, beta_kl, clip and max_minutes must be >= 0");
+  if (t.lambda_info < 0 || t.lambda_style < 0 || t.beta_kl < 0 || t.clip < 0 || t.max_minutes < 0)
+    throw InputError(src, "train: lambda_info, lambda_style, beta_kl, clip and max_minutes must be >= 0");
   return c;
 }
 
@@ -172,7 +187,7 @@ TrainingData load_training_data(const TrainerConfig& config) {
   const auto& d = config.data;
   TrainingData out;
   std::ostringstream summary;
-  const int min_frames = config.model.history + config.model.horizon;
+  const int min_frames = config.model.history + config.model.horizon;  // longer histories need longer takes
   if (d.kind == "h36m") {
     const auto dir = data::resolve_h36m_dir(d.dir);
     data::H36mSelection sel;
@@ -209,8 +224,12 @@ TrainingData load_training_data(const TrainerConfig& config) {
     split_opt.test_fraction = d.test_fraction;
     const auto split = data::split_takes(takes, split_opt);
     bool first = true;
-    int short_takes = 0;
+    int short_takes = 0, excluded = 0;
     for (const auto& take : split.train) {
+      if (std::count(d.exclude_styles.begin(), d.exclude_styles.end(), take.label("style"))) {
+        ++excluded;  // held out entirely (the unseen-styles model, PROTOCOLS §2)
+        continue;
+      }
       const auto clip = data::load_take(take);
       if (first) {
         out.skeleton = clip.skeleton;
@@ -237,6 +256,11 @@ TrainingData load_training_data(const TrainerConfig& config) {
             << split.test.size() << " test (take-level split, test_fraction " << d.test_fraction
             << "); of the train split " << out.train.size() << " train, " << out.validation.size()
             << " validation takes; " << short_takes << " shorter than " << min_frames << " frames skipped";
+    if (!d.exclude_styles.empty()) {
+      summary << "; styles held out:";
+      for (const auto& st : d.exclude_styles) summary << " " << st;
+      summary << " (" << excluded << " training takes)";
+    }
   }
   if (out.train.empty()) throw InputError(config.source.string(), "no training takes long enough for history + horizon");
   if (out.validation.empty()) throw InputError(config.source.string(), "no validation takes (check val settings)");

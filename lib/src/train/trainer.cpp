@@ -32,7 +32,9 @@ extern "C" void on_sigint(int) { g_interrupted = true; }
 
 model::Normalisation compute_normalisation(const TrainerConfig& cfg, const TrainingData& data) {
   const auto& mc = cfg.model;
-  const int P = kinematics::pose_dim(data.skeleton.joint_count());
+  const bool local = mc.canonicalise && mc.local_motion;
+  const int P = local ? kinematics::local_dim(data.skeleton.joint_count()) : kinematics::pose_dim(data.skeleton.joint_count());
+  const auto traj = kinematics::trajectory_dims(data.skeleton);
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(P), sq = Eigen::VectorXd::Zero(P), vsq = Eigen::VectorXd::Zero(P);
   double n = 0, nv = 0;
   auto add = [&](const kinematics::PoseSequence& poses) {
@@ -42,11 +44,22 @@ model::Normalisation compute_normalisation(const TrainerConfig& cfg, const Train
       sq += p.cwiseAbs2();
       n += 1;
       if (f > 0) {
-        vsq += (p - poses.row(f - 1).transpose()).cwiseAbs2();
+        const Eigen::VectorXd prev = poses.row(f - 1).transpose();
+        vsq += (local ? kinematics::local_velocity(traj, prev, p) : Eigen::VectorXd(p - prev)).cwiseAbs2();
         nv += 1;
       }
     }
   };
+  model::ModelInfo rows_info;  // what model::model_rows needs: skeleton, config, references
+  rows_info.skeleton = data.skeleton;
+  rows_info.config = mc;
+  if (local) {
+    // Joint rotations relative to their mean (kinematics::relative_to_references): no
+    // exp-map wrap-around in the data. The mean of each take in its own first frame's terms.
+    std::vector<kinematics::PoseSequence> locals;
+    for (const auto& t : data.train) locals.push_back(kinematics::to_local(data.skeleton, t.poses, 0));
+    rows_info.normalisation.rotation_references = kinematics::mean_joint_rotations(locals, data.skeleton.joint_count());
+  }
   if (!mc.canonicalise) {
     for (const auto& t : data.train) add(t.poses);
   } else {
@@ -59,8 +72,7 @@ model::Normalisation compute_normalisation(const TrainerConfig& cfg, const Train
       for (int i = 0; i < count; ++i) {
         const int s = std::uniform_int_distribution<int>(0, T - W)(rng);
         const kinematics::PoseSequence w = t.poses.middleRows(s, W);
-        add(kinematics::canonicalise(data.skeleton, w,
-                                     kinematics::canonical_frame(data.skeleton, w.row(mc.history - 1))));
+        add(model::model_rows(rows_info, w, mc.history - 1, nullptr));
       }
     }
   }
@@ -81,6 +93,7 @@ model::Normalisation compute_normalisation(const TrainerConfig& cfg, const Train
   norm.mean = Eigen::Map<Eigen::VectorXf>(m.data(), m.size());
   norm.std = Eigen::Map<Eigen::VectorXf>(s.data(), s.size());
   norm.velocity_std = Eigen::Map<Eigen::VectorXf>(v.data(), v.size());
+  norm.rotation_references = rows_info.normalisation.rotation_references;
   return norm;
 }
 
@@ -95,17 +108,18 @@ struct Batch {
 class Sampler {
  public:
   Sampler(const TrainerConfig& cfg, const TrainingData& data, const std::vector<TrainingTake>& takes,
-          const model::Normalisation& norm)
-      : cfg_(cfg), data_(data), takes_(takes), dims_(norm.dims) {
+          const MotionModel::Impl& model)
+      : cfg_(cfg), data_(data), takes_(takes), model_(model), dims_(model.info.normalisation.dims) {
     const int W = cfg.model.history + cfg.model.horizon;
     std::vector<double> weights;
     for (const auto& t : takes) weights.push_back(std::max<double>(0, static_cast<double>(t.poses.rows()) - W + 1));
     pick_ = std::discrete_distribution<int>(weights.begin(), weights.end());
   }
 
-  Batch sample(std::mt19937_64& rng, int B, int demo_frames) {
+  /// `history_frames` >= model.history; takes too short for it are redrawn.
+  Batch sample(std::mt19937_64& rng, int B, int demo_frames, int history_frames) {
     const auto& mc = cfg_.model;
-    const int H = mc.history, F = mc.horizon, L = demo_frames, D = static_cast<int>(dims_.size());
+    const int H = history_frames, F = mc.horizon, L = demo_frames, D = static_cast<int>(dims_.size());
     Batch b;
     b.history = torch::empty({B, H, D});
     b.target = torch::empty({B, F, D});
@@ -117,6 +131,10 @@ class Sampler {
       for (int attempt = 0;; ++attempt) {
         const auto& take = takes_[pick_(rng)];
         const int T = static_cast<int>(take.poses.rows());
+        if (T < H + F) {
+          if (attempt > 1000) throw std::runtime_error("sampler: no take fits history + horizon");
+          continue;
+        }
         const int s = std::uniform_int_distribution<int>(0, T - H - F)(rng);
         // Demonstration: L frames of the same take, disjoint from the target frames [s+H, s+H+F).
         const int before = s + H - L + 1;  // starts 0 .. s+H-L
@@ -128,13 +146,10 @@ class Sampler {
         }
         int d = std::uniform_int_distribution<int>(0, choices - 1)(rng);
         if (d >= std::max(0, before)) d = s + H + F + (d - std::max(0, before));
-        kinematics::PoseSequence window = take.poses.middleRows(s, H + F);
-        kinematics::PoseSequence demo = take.poses.middleRows(d, L);
-        if (mc.canonicalise) {
-          window = kinematics::canonicalise(data_.skeleton, window,
-                                            kinematics::canonical_frame(data_.skeleton, window.row(H - 1)));
-          demo = kinematics::canonicalise(data_.skeleton, demo, kinematics::canonical_frame(data_.skeleton, demo.row(0)));
-        }
+        // The rows the networks read: canonical / local to the last history frame (the
+        // demonstration to its first, as MotionModel::encode_behavior does).
+        const kinematics::PoseSequence window = model_.model_rows(take.poses.middleRows(s, H + F), H - 1, nullptr);
+        const kinematics::PoseSequence demo = model_.model_rows(take.poses.middleRows(d, L), 0, nullptr);
         for (int k = 0; k < D; ++k) {
           const int c = dims_[k];
           for (int f = 0; f < H; ++f) ah[i][f][k] = static_cast<float>(window(f, c));
@@ -153,6 +168,7 @@ class Sampler {
   const TrainerConfig& cfg_;
   const TrainingData& data_;
   const std::vector<TrainingTake>& takes_;
+  const MotionModel::Impl& model_;
   std::vector<int> dims_;
   std::discrete_distribution<int> pick_;
 };
@@ -161,15 +177,20 @@ class Sampler {
 // Losses
 
 struct Losses {
-  torch::Tensor total, bc, info, kl;
+  torch::Tensor total, bc, info, style, kl;
 };
+
+/// Per-feature mean and standard deviation over time of network inputs (T, B, 2D) -> (B, 4D).
+torch::Tensor feature_statistics(const torch::Tensor& x) {
+  return torch::cat({x.mean(0), (x.var(0, /*unbiased=*/false) + 1e-6).sqrt()}, 1);
+}
 
 /// L_BC: L1 between generated and expert poses in normalised space over the rolled-out
 /// horizon. L_info (fixed variance): || sg(b) - mu_phi(generated) ||^2 for the rollout under
 /// the sample's own b and for one under another take's b (Eq. 3's b ~ p(b) line); or, with
 /// `contrastive`, the same likelihood normalised over the batch (an InfoNCE bound).
 Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lambda_info, double beta_kl,
-                      bool train, bool contrastive = false) {
+                      bool train, bool contrastive = false, double lambda_style = 0) {
   const auto& mc = m.info.config;
   const int F = mc.horizon;
   const int rolled = (F + mc.window - 1) / mc.window * mc.window;
@@ -178,12 +199,22 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
   torch::Tensor h = m.encode_state(batch.history);
   const long H = batch.history.size(1);
   torch::Tensor last = batch.history.select(1, H - 1);
-  torch::Tensor vel = last - batch.history.select(1, H - 2);
+  torch::Tensor vel = m.last_velocity(batch.history);
   torch::Tensor gen = m.rollout(h, last, vel, b, rolled);
   Losses out;
   out.bc = ((gen.narrow(1, 0, F) - batch.target).abs() / m.std).mean();
   out.kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(1).mean();
   out.info = torch::zeros({});
+  out.style = torch::zeros({});
+  torch::Tensor gen_other;  // the rollout under another take's b, shared by L_info and L_style
+  if (train && lambda_style > 0) {
+    // L_style: the statistics of the generation under b' (another take's latent) are those
+    // of the demonstration b' came from. The demonstrations are real motion, so this pulls
+    // cross-style generations towards real styles rather than towards whatever q_phi reads.
+    gen_other = m.rollout(h, last, vel, b.roll(1, 0), rolled);
+    const torch::Tensor target = feature_statistics(m.features(batch.demo)).roll(1, 0).detach();
+    out.style = (feature_statistics(m.features(gen_other, last)) - target).abs().mean();
+  }
   if (train && lambda_info > 0) {
     if (contrastive) {
       // -log q(b | generated) with the same fixed-variance Gaussian, normalised over the
@@ -191,7 +222,7 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
       // every b to one point no longer helps, so b is not detached.
       const long B = b.size(0);
       torch::Tensor b_other = b.roll(1, 0);
-      torch::Tensor gen_other = m.rollout(h, last, vel, b_other, rolled);
+      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled);
       torch::Tensor mu_other = m.encode_behavior(gen_other).first;
       torch::Tensor mu_own = m.encode_behavior(gen).first;
       torch::Tensor labels = torch::arange(B, torch::kLong);
@@ -202,13 +233,13 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
       out.info = 0.5 * (nce(mu_other, b_other) + nce(mu_own, b));
     } else {
       torch::Tensor b_other = b.roll(1, 0).detach();
-      torch::Tensor gen_other = m.rollout(h, last, vel, b_other, rolled);
+      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled);
       torch::Tensor mu_other = m.encode_behavior(gen_other).first;
       torch::Tensor mu_own = m.encode_behavior(gen).first;
       out.info = 0.5 * ((mu_other - b_other).pow(2).mean() + (mu_own - b.detach()).pow(2).mean());
     }
   }
-  out.total = out.bc + lambda_info * out.info + beta_kl * out.kl;
+  out.total = out.bc + lambda_info * out.info + lambda_style * out.style + beta_kl * out.kl;
   return out;
 }
 
@@ -304,14 +335,15 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   if (resuming) torch::load(opt, (ckpt_dir / "optimizer.pt").string());
 
   // Fixed validation set: its own seed; demonstrations as long as predict() uses (the history).
-  Sampler train_sampler(cfg, data, data.train, m.info.normalisation);
-  Sampler val_sampler(cfg, data, data.validation, m.info.normalisation);
+  Sampler train_sampler(cfg, data, data.train, m);
+  Sampler val_sampler(cfg, data, data.validation, m);
   std::vector<Batch> val_batches;
   {
     std::mt19937_64 vrng(tc.seed + 1000003);
     for (int left = tc.validation_samples; left > 0; left -= 64)
       val_batches.push_back(
-          val_sampler.sample(vrng, std::min(64, left), std::min(cfg.model.demo_length, cfg.model.history)));
+          val_sampler.sample(vrng, std::min(64, left), std::min(cfg.model.demo_length, cfg.model.history),
+                             cfg.model.history));
   }
   auto validate = [&]() {
     torch::NoGradGuard no_grad;
@@ -328,7 +360,8 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     json summary{{"data", data.summary},       {"config_file", cfg.source.string()}, {"config_yaml", cfg.yaml_text},
                  {"info_loss", tc.info_loss},
                  {"best_step", step},          {"best_validation_l1", val},         {"steps_planned", tc.steps},
-                 {"lambda_info", tc.lambda_info}, {"beta_kl", tc.beta_kl},          {"seed", tc.seed}};
+                 {"lambda_info", tc.lambda_info}, {"lambda_style", tc.lambda_style},
+                 {"history_max", tc.history_max}, {"beta_kl", tc.beta_kl},          {"seed", tc.seed}};
     m.info.training_json = summary.dump();
     model->save(out_dir);
   };
@@ -336,7 +369,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   const bool tty = isatty(fileno(stderr)) && options.progress == &std::cerr;
   const bool csv_exists = resuming && std::filesystem::exists(out_dir / "train_log.csv");
   std::ofstream csv(out_dir / "train_log.csv", csv_exists ? std::ios::app : std::ios::trunc);
-  if (!csv_exists) csv << "step,elapsed_s,lr,loss,l_bc,l_info,kl,val_l_bc,steps_per_s\n";
+  if (!csv_exists) csv << "step,elapsed_s,lr,loss,l_bc,l_info,l_style,kl,val_l_bc,steps_per_s\n";
 
   g_interrupted = false;
   auto previous_handler = std::signal(SIGINT, on_sigint);
@@ -344,11 +377,12 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   const double elapsed0 = st.elapsed_s;
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   const int start_step = st.step;
-  double acc_loss = 0, acc_bc = 0, acc_info = 0, acc_kl = 0;
+  double acc_loss = 0, acc_bc = 0, acc_info = 0, acc_style = 0, acc_kl = 0;
   int acc_n = 0;
   double last_val = NAN;
   TrainResult result;
   std::uniform_int_distribution<int> demo_len(cfg.model.demo_min, cfg.model.demo_length);
+  std::uniform_int_distribution<int> history_len(cfg.model.history, std::max(cfg.model.history, tc.history_max));
 
   if (!resuming) {
     last_val = validate();
@@ -356,7 +390,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     st.best_step = 0;
     write_best(last_val, 0);
     log << "step 0: validation L1 " << last_val << " (zero-velocity, the untrained model)\n";
-    csv << "0,0," << tc.lr << ",,,,," << last_val << ",\n";
+    csv << "0,0," << tc.lr << ",,,,,," << last_val << ",\n";
   }
 
   while (st.step < tc.steps) {
@@ -370,9 +404,11 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     }
     const double lr = learning_rate(tc, st.step);
     for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-    Batch batch = train_sampler.sample(rng, tc.batch, demo_len(rng));
+    const int demo_frames = demo_len(rng);
+    Batch batch = train_sampler.sample(rng, tc.batch, demo_frames, history_len(rng));
     opt.zero_grad();
-    Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, tc.info_loss == "contrastive");
+    Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, tc.info_loss == "contrastive",
+                                   tc.lambda_style);
     losses.total.backward();
     if (tc.clip > 0) torch::nn::utils::clip_grad_norm_(m.parameters(), tc.clip);
     opt.step();
@@ -380,6 +416,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     acc_loss += losses.total.item<double>();
     acc_bc += losses.bc.item<double>();
     acc_info += losses.info.item<double>();
+    acc_style += losses.style.item<double>();
     acc_kl += losses.kl.item<double>();
     ++acc_n;
 
@@ -400,7 +437,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
       if (tc.max_minutes > 0) eta = std::min(eta, tc.max_minutes * 60.0 - elapsed0 - t);
       std::ostringstream line;
       line << std::fixed << "step " << st.step << "/" << tc.steps << std::setprecision(4) << "  bc "
-           << acc_bc / acc_n << "  info " << acc_info / acc_n << "  kl " << std::setprecision(2) << acc_kl / acc_n
+           << acc_bc / acc_n << "  info " << acc_info / acc_n << "  style " << acc_style / acc_n << "  kl " << std::setprecision(2) << acc_kl / acc_n
            << std::setprecision(4) << "  val " << last_val << " (best " << st.best_val << " @" << st.best_step << ")"
            << std::setprecision(2) << "  " << rate << " steps/s  " << rate * tc.batch << " samples/s  ETA "
            << format_duration(eta);
@@ -411,10 +448,10 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     }
     if (st.step % tc.log_every == 0 || validated) {
       csv << st.step << "," << elapsed0 + t << "," << lr << "," << acc_loss / acc_n << "," << acc_bc / acc_n << ","
-          << acc_info / acc_n << "," << acc_kl / acc_n << ",";
+          << acc_info / acc_n << "," << acc_style / acc_n << "," << acc_kl / acc_n << ",";
       if (validated) csv << last_val;
       csv << "," << rate << "\n" << std::flush;
-      acc_loss = acc_bc = acc_info = acc_kl = 0;
+      acc_loss = acc_bc = acc_info = acc_style = acc_kl = 0;
       acc_n = 0;
     }
     if (st.step % tc.checkpoint_every == 0) {

@@ -333,8 +333,96 @@ TEST(MotionModel, CanonicalisingModelIsInvariantToWorldPlacement) {
   EXPECT_EIGEN_NEAR(m.predict(moved, 8), expected, 1e-3);
 }
 
+/// A trained local-motion model (the node's incremental Bandai-Namco kind), L_style on.
+class LocalMotionModel : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fresh_dir("local"));
+    data_ = new train::TrainingData(synthetic_data());
+    auto cfg = tiny_config(*dir_, 15, 0.5);
+    cfg.model.canonicalise = true;
+    cfg.model.local_motion = true;
+    cfg.train.info_loss = "contrastive";
+    cfg.train.lambda_style = 0.5;
+    cfg.train.history_max = 14;
+    train::train(cfg, *data_, *dir_ / "model");
+    model_ = new MotionModel(MotionModel::load(*dir_ / "model"));
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete data_;
+    delete dir_;
+  }
+  static fs::path* dir_;
+  static train::TrainingData* data_;
+  static MotionModel* model_;
+};
+fs::path* LocalMotionModel::dir_ = nullptr;
+train::TrainingData* LocalMotionModel::data_ = nullptr;
+MotionModel* LocalMotionModel::model_ = nullptr;
+
+TEST_F(LocalMotionModel, StoresItsLayoutAndRotationReferences) {
+  const auto& info = model_->info();
+  EXPECT_TRUE(info.config.local_motion);
+  EXPECT_TRUE(info.incremental());
+  EXPECT_EQ(info.model_dim(), kinematics::local_dim(4));
+  EXPECT_EQ(info.normalisation.rotation_references.size(), 4u);
+  for (const char* column : {"l_style", "l_info"}) {
+    const auto v = csv_column(*dir_ / "model" / "train_log.csv", column);
+    ASSERT_FALSE(v.empty()) << column;
+    EXPECT_GT(v.front(), 0.0) << column;
+  }
+}
+
+TEST_F(LocalMotionModel, IncrementalStateEqualsRerunningTheHistoryWhileItLasts) {
+  // The point of local motion: one GRU step per observed frame gives the same windows as
+  // re-encoding the whole history (while it is no longer than the model's history).
+  const PoseSequence motion = data_->validation[1].poses.topRows(model_->info().config.history);
+  const Eigen::VectorXf b = model_->encode_behavior(motion);
+  PolicyState state = model_->new_state();
+  for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+    model_->observe(state, motion.row(f).transpose());
+    const PoseSequence seen = motion.topRows(f + 1);
+    EXPECT_EIGEN_NEAR(model_->rollout(state, b, 9), model_->rollout(seen, b, 9), 1e-4) << "after " << f + 1 << " frames";
+  }
+  // And it is not the zero-velocity output of an untrained model.
+  const PoseSequence w = model_->rollout(state, b, 9);
+  EXPECT_GT((w.rowwise() - motion.row(motion.rows() - 1)).cwiseAbs().maxCoeff(), 1e-4);
+}
+
+TEST_F(LocalMotionModel, MovingAndTurningTheInputMovesAndTurnsThePrediction) {
+  const auto& skel = model_->info().skeleton;
+  const PoseSequence history = data_->validation[0].poses.topRows(20);
+  kinematics::CanonicalFrame shift;
+  shift.origin = Eigen::Vector3d(-300.0, 0.0, 80.0);
+  shift.heading_rad = -2.4;
+  const PoseSequence moved = kinematics::decanonicalise(skel, history, shift);
+  EXPECT_EIGEN_NEAR(model_->predict(moved, 8), kinematics::decanonicalise(skel, model_->predict(history, 8), shift), 1e-3);
+}
+
+TEST(MotionModel, UntrainedLocalMotionModelIsZeroVelocity) {
+  ModelInfo info = small_info(true);
+  info.config.local_motion = true;
+  info.normalisation.dims.push_back(info.pose_dim());  // the heading
+  info.normalisation.mean = Eigen::VectorXf::Zero(info.model_dim());
+  info.normalisation.std = Eigen::VectorXf::Constant(info.model_dim(), 0.5f);
+  info.normalisation.velocity_std = Eigen::VectorXf::Constant(info.model_dim(), 0.05f);
+  info.normalisation.rotation_references.assign(4, Eigen::Vector3d(0.3, -2.9, 0.2));  // near pi: the wrap case
+  MotionModel sut(info);
+  const PoseSequence history = synthetic_take(30, 1.0, 0.4, 0.0);
+  const PoseSequence p = sut.predict(history, 9);
+  for (int f = 0; f < p.rows(); ++f) EXPECT_EIGEN_NEAR(p.row(f), history.row(history.rows() - 1), 1e-9);
+  // A model whose trajectory dims are not modelled cannot be local.
+  info.normalisation.dims.pop_back();
+  info.normalisation.mean.conservativeResize(info.pose_dim());
+  info.normalisation.std.conservativeResize(info.pose_dim());
+  info.normalisation.velocity_std.conservativeResize(info.pose_dim());
+  EXPECT_THROW(MotionModel{info}, std::invalid_argument);
+}
+
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
-  for (const char* name : {"h36m.yaml", "bandai-locomotion.yaml", "test-tiny.yaml"}) {
+  for (const char* name : {"h36m.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
+                           "bandai-locomotion-unseen.yaml", "test-tiny.yaml"}) {
     const auto c = train::load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }

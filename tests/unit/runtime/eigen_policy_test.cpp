@@ -22,6 +22,7 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
   Eigen::VectorXd offset = Eigen::VectorXd::Zero(n.dims.size());
   for (int f = 0; f < frames; ++f) {
     for (std::size_t i = 0; i < n.dims.size(); ++i) {
+      if (n.dims[i] >= info.pose_dim()) continue;  // the heading of local-motion models: not a pose value
       offset[i] += 0.2 * noise(rng) * n.velocity_std[i];
       poses(f, n.dims[i]) = n.mean[i] + offset[i];
     }
@@ -46,7 +47,9 @@ void expect_close(const kinematics::PoseSequence& eigen, const kinematics::PoseS
 class EigenMatchesTorch : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EigenMatchesTorch, SameLatentsAndWindowsIncrementalAndBatched) {
-  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  const std::filesystem::path dir = std::filesystem::path(GetParam()).is_absolute()
+                                        ? std::filesystem::path(GetParam())
+                                        : std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
   if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
   auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
   const auto torch_path = make_torch_predictor(model, "m");
@@ -93,7 +96,9 @@ TEST_P(EigenMatchesTorch, SameLatentsAndWindowsIncrementalAndBatched) {
 }
 
 TEST_P(EigenMatchesTorch, ShortHistoriesAfterOneAndTwoFrames) {
-  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  const std::filesystem::path dir = std::filesystem::path(GetParam()).is_absolute()
+                                        ? std::filesystem::path(GetParam())
+                                        : std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
   if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
   auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
   const auto torch_path = make_torch_predictor(model, "m");

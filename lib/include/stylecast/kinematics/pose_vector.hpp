@@ -64,4 +64,49 @@ CanonicalFrame canonical_frame(const Skeleton& skeleton, const Eigen::Ref<const 
 PoseSequence canonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame);
 PoseSequence decanonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame);
 
+/// The local-motion layout of canonicalising models (lib/model): a frame-invariant view of a
+/// motion, so that a recurrent encoder can advance one frame at a time whatever frame the
+/// newest pose defines.
+///
+///   local = [ pose with the translation joint's rotation made heading-free | heading h ]
+///           size pose_dim + 1
+///
+/// The translation is canonicalised to a reference frame (its horizontal components are the
+/// trajectory in that frame), the translation joint's rotation R becomes R' = Rup(-h) R (its
+/// heading removed: tilt only), and h is the heading relative to the reference, unwrapped
+/// along the sequence and exactly 0 at the reference row. The trajectory dims (the two
+/// horizontal translation components and h) depend on the reference; everything else does
+/// not. Their frame-invariant velocity is local_velocity's.
+constexpr int local_dim(int joint_count) { return pose_dim(joint_count) + 1; }
+
+/// Indices in the local layout of the trajectory: horizontal axes `forward` = (up+1) % 3 and
+/// `side` = (up+2) % 3 of the translation, and the heading.
+struct TrajectoryDims {
+  int forward = 0, side = 0, heading = 0;
+};
+TrajectoryDims trajectory_dims(const Skeleton& skeleton);
+
+/// Local layout of `poses` relative to poses.row(reference); `frame` (optional) receives the
+/// reference's canonical frame for from_local. @pre 0 <= reference < poses.rows()
+PoseSequence to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference,
+                      CanonicalFrame* frame = nullptr);
+/// Inverse of to_local: local rows (local_dim wide) back to poses in the world frame.
+PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame);
+
+/// Exponential maps are discontinuous where a rotation angle crosses pi (the map jumps to the
+/// opposite axis), and joints whose rest orientation is far from their parent's (Bandai-Namco
+/// bones lie along local +X, so a leg pointing down is turned by nearly pi) cross it while
+/// walking: a frame-to-frame velocity of almost 2 pi. Expressing each joint's rotation relative
+/// to a fixed reference R_j near its typical value, log(R_j^T R), keeps the angles small.
+/// The chordal mean of each joint's rotation over all rows (pose or local layout), as exp maps.
+std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence>& sequences, int joint_count);
+/// r_j -> log(exp(ref_j)^T exp(r_j)) for every joint j of every row, or back with `inverse`.
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse);
+
+/// Frame-invariant velocity of local row `cur` after row `prev` (same reference): cur - prev
+/// with the horizontal displacement rotated into prev's heading frame, i.e.
+/// (d_forward, d_side) -> Rup(-h_prev) (d_forward, d_side). Row 0 of a sequence has none.
+Eigen::VectorXd local_velocity(const TrajectoryDims& dims, const Eigen::Ref<const Eigen::VectorXd>& prev,
+                               const Eigen::Ref<const Eigen::VectorXd>& cur);
+
 }  // namespace stylecast::kinematics

@@ -44,6 +44,12 @@ struct ModelConfig {
   int demo_length = 50;       ///< L: maximum demonstration frames the behavior encoder reads
   int demo_min = 25;          ///< shortest demonstration used in training
   bool canonicalise = false;  ///< root position and heading relative to the last observed frame
+  /// With canonicalise: the networks see the local-motion layout (kinematics::to_local): pose
+  /// features without the trajectory, velocities in each frame's own heading frame. Every
+  /// input is then frame-invariant and the policy encoder advances one GRU step per observed
+  /// frame (the node's incremental path); without it a canonicalising model re-encodes its
+  /// whole history for every window (the first Bandai-Namco models).
+  bool local_motion = false;
   bool drop_global = false;   ///< dims 0-5 (global translation, rotation) held, not modelled
 };
 
@@ -53,6 +59,9 @@ struct Normalisation {
   Eigen::VectorXf mean;          ///< per modelled dim, pose units
   Eigen::VectorXf std;           ///< per modelled dim (floored), pose units
   Eigen::VectorXf velocity_std;  ///< per modelled dim (floored), pose units per frame
+  /// Per joint: the networks see its rotation relative to this one (kinematics::
+  /// relative_to_references); empty: absolute (models/h36m).
+  std::vector<Eigen::Vector3d> rotation_references;
 };
 
 struct ModelInfo {
@@ -65,9 +74,24 @@ struct ModelInfo {
   std::string training_json = "{}";
 
   int pose_dim() const { return kinematics::pose_dim(skeleton.joint_count()); }
+  /// Width of the rows the networks' dims index: pose_dim, or local_dim with local motion.
+  int model_dim() const {
+    return config.canonicalise && config.local_motion ? kinematics::local_dim(skeleton.joint_count()) : pose_dim();
+  }
+  /// Whether the policy encoder advances one frame at a time (see PolicyState).
+  bool incremental() const { return !config.canonicalise || config.local_motion; }
 };
 
 class MotionModel;
+
+/// World poses (pose_dim wide) -> the rows the networks' dims index (model_dim wide):
+/// canonicalised to row `reference` (canonicalise), in the local-motion layout (local_motion),
+/// joint rotations relative to the references (when set). `frame` receives the reference's
+/// canonical frame. The trainer, the libtorch path and the Eigen path all convert here.
+PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
+                        kinematics::CanonicalFrame* frame);
+/// Inverse of model_rows: generated rows back to world poses.
+PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame);
 
 /// Identity of a skeleton for a model: Skeleton::stable_id with the translation joint's
 /// offset ignored (its position channels replace it; Bandai-Namco files differ there by
@@ -79,8 +103,8 @@ void set_inference_threads(int threads);
 
 /// Per-subject state of the policy for incremental use (the node): the observed frames are
 /// pushed one at a time with MotionModel::observe; MotionModel::rollout then predicts.
-/// Keeps the last ModelConfig::history frames; for non-canonicalising models (H3.6M) it also
-/// carries the encoder's recurrent state updated by one GRU step per observed frame.
+/// Keeps the last ModelConfig::history frames; unless the model canonicalises without local
+/// motion, it also carries the encoder's recurrent state updated by one GRU step per frame.
 /// Copyable (a copy is independent); default-constructed states are empty.
 class PolicyState {
  public:
@@ -143,7 +167,7 @@ class MotionModel {
   /// Pushes one observed pose (world frame, pose_dim values).
   void observe(PolicyState& state, const Eigen::Ref<const Eigen::VectorXd>& pose) const;
   /// `frames` future poses from the state under b. Equals rollout(recent_frames, b, frames)
-  /// while frames_observed() <= history; afterwards a non-canonicalising model's encoder
+  /// while frames_observed() <= history; afterwards an incremental model's encoder
   /// summarises everything observed since the state was created.
   /// @pre frames_observed() >= 1
   PoseSequence rollout(const PolicyState& state, const Eigen::VectorXf& b, int frames) const;

@@ -2,10 +2,13 @@
 // Training of the motion model (`stylecast train --config FILE.yaml`). Torch-free header.
 //
 // The configuration file (documented key by key in configs/README.md and configs/*.yaml):
-//   data:  {kind: h36m|bvh, dir, subjects, actions, val_subjects, val_fraction, test_fraction}
-//   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min}
-//   train: {steps, batch, lr, lr_decay, lr_final, clip, lambda_info, beta_kl, validate_every,
-//           validation_samples, seed, threads, max_minutes, log_every, checkpoint_dir}
+//   data:  {kind: h36m|bvh, dir, subjects, actions, val_subjects, val_fraction, test_fraction,
+//           exclude_styles}
+//   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min,
+//           canonicalise, drop_global, local_motion}
+//   train: {steps, batch, lr, lr_decay, lr_final, clip, lambda_info, info_loss, lambda_style,
+//           history_max, beta_kl, validate_every, validation_samples, seed, threads,
+//           max_minutes, log_every, checkpoint_dir}
 //
 // Samples are self-supervised (no labels anywhere): a take drawn with probability
 // proportional to its length, a window of history + horizon frames, and a demonstration of
@@ -38,6 +41,9 @@ struct DataConfig {
   std::string pattern = "dataset-2_{content}_{style}_{take}.bvh";  ///< labels only stratify the split
   double test_fraction = 0.2;      ///< take-level test split (data::split_takes)
   double bvh_val_fraction = 0.1;   ///< of the training takes (by hash of the name), for validation
+  /// Takes whose "style" label is listed are dropped from training and validation (the
+  /// unseen-styles model); the label is read for this only, never by the model.
+  std::vector<std::string> exclude_styles;
 };
 
 struct TrainConfig {
@@ -52,6 +58,13 @@ struct TrainConfig {
   /// "l2": || sg(b) - mu_phi(generated) ||^2 (fixed-variance Gaussian NLL); "contrastive": that
   /// likelihood normalised over the batch's latents (InfoNCE), which also keeps b informative.
   std::string info_loss = "l2";
+  /// Weight of L_style: the generation under another take's b must have that take's
+  /// demonstration statistics (per-feature mean and spread over time of the network inputs);
+  /// a non-learned critic next to L_info that q_phi cannot be fooled around (0: off).
+  double lambda_style = 0.0;
+  /// Each step draws the history length in [model.history, history_max] (0: model.history),
+  /// so an incremental encoder sees histories longer than the shortest it must handle.
+  int history_max = 0;
   double beta_kl = 1e-3;            ///< weight of KL(q || N(0, I))
   int validate_every = 200;
   int validation_samples = 256;
