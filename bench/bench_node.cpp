@@ -69,6 +69,7 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
   Eigen::VectorXd offset = Eigen::VectorXd::Zero(n.dims.size());
   for (int f = 0; f < frames; ++f)
     for (std::size_t i = 0; i < n.dims.size(); ++i) {
+      if (n.dims[i] >= info.pose_dim()) continue;  // the heading of local-motion models: not a pose value
       offset[i] = 0.98 * offset[i] + 0.3 * noise(rng) * n.velocity_std[i];
       poses(f, n.dims[i]) = n.mean[i] + offset[i];
     }

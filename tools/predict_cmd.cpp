@@ -77,13 +77,13 @@ void write_motion(const fs::path& path, const MotionFile& like, const kinematics
 }
 
 /// "FILE" or "FILE:FROM:TO" (frames FROM .. TO-1 of the file).
-struct DemoSpec {
+struct ClipSpec {
   fs::path path;
   std::optional<std::pair<int, int>> range;
 };
 
-DemoSpec parse_demo(const std::string& text) {
-  DemoSpec spec{text, std::nullopt};
+ClipSpec parse_clip(const std::string& text) {
+  ClipSpec spec{text, std::nullopt};
   const auto c2 = text.rfind(':');
   if (c2 == std::string::npos || c2 == 0) return spec;
   const auto c1 = text.rfind(':', c2 - 1);
@@ -100,6 +100,20 @@ DemoSpec parse_demo(const std::string& text) {
   return spec;
 }
 
+/// The clip's frames of its file. @throws InputError for a range outside the file.
+MotionFile read_clip(const ClipSpec& spec, const model::MotionModel& model, const char* what) {
+  MotionFile m = read_motion(spec.path, model);
+  if (spec.range) {
+    const auto [from, to] = *spec.range;
+    if (from < 0 || to > m.poses.rows() || to - from < 2)
+      throw InputError(spec.path.string(), std::string(what) + " range " + std::to_string(from) + ":" +
+                                               std::to_string(to) + " is not within the file's " +
+                                               std::to_string(m.poses.rows()) + " frames (or shorter than 2)");
+    m.poses = m.poses.middleRows(from, to - from).eval();
+  }
+  return m;
+}
+
 struct PredictOptions {
   std::string model_dir;
   std::vector<std::string> contexts;
@@ -114,8 +128,8 @@ void run_predict(const PredictOptions& opt) {
   auto model = model::MotionModel::load(opt.model_dir);
   const auto& cfg = model.info().config;
 
-  // Inputs: files, or every .bvh/.txt of a directory.
-  std::vector<fs::path> inputs;
+  // Inputs: files (FILE or FILE:FROM:TO), or every .bvh/.txt of a directory.
+  std::vector<ClipSpec> inputs;
   bool batch = opt.contexts.size() > 1;
   for (const auto& c : opt.contexts) {
     if (fs::is_directory(c)) {
@@ -129,10 +143,11 @@ void run_predict(const PredictOptions& opt) {
       }
       std::sort(found.begin(), found.end());
       if (found.empty()) throw InputError(c, "no .bvh or .txt files in the directory");
-      inputs.insert(inputs.end(), found.begin(), found.end());
+      for (const auto& f : found) inputs.push_back({f, std::nullopt});
     } else {
-      if (!fs::exists(c)) throw InputError(c, "context file not found");
-      inputs.emplace_back(c);
+      const ClipSpec spec = parse_clip(c);
+      if (!fs::exists(spec.path)) throw InputError(spec.path.string(), "context file not found");
+      inputs.push_back(spec);
     }
   }
   if (batch) {
@@ -145,21 +160,12 @@ void run_predict(const PredictOptions& opt) {
   // The demonstration, when given: b once for all contexts.
   std::optional<Eigen::VectorXf> b;
   if (!opt.demo.empty()) {
-    const DemoSpec spec = parse_demo(opt.demo);
-    MotionFile demo = read_motion(spec.path, model);
-    if (spec.range) {
-      const auto [from, to] = *spec.range;
-      if (from < 0 || to > demo.poses.rows() || to - from < 2)
-        throw InputError(spec.path.string(), "demo range " + std::to_string(from) + ":" + std::to_string(to) +
-                                                 " is not within the file's " + std::to_string(demo.poses.rows()) +
-                                                 " frames (or shorter than 2)");
-      demo.poses = demo.poses.middleRows(from, to - from).eval();
-    }
-    b = model.encode_behavior(demo.poses);
+    b = model.encode_behavior(read_clip(parse_clip(opt.demo), model, "demo").poses);
   }
 
-  for (const auto& input : inputs) {
-    const MotionFile ctx = read_motion(input, model);
+  for (const auto& spec : inputs) {
+    const fs::path& input = spec.path;
+    const MotionFile ctx = read_clip(spec, model, "context");
     // The policy reads the last `history` frames; b (prediction) the first demo_length frames
     // of what it is given: give it the most recent max(history, demo_length) frames.
     const Eigen::Index keep = std::min<Eigen::Index>(ctx.poses.rows(), std::max(cfg.history, cfg.demo_length));
@@ -193,7 +199,8 @@ void add_predict_commands(CLI::App& app) {
       "Exit codes: 0 done, 1 bad input (unreadable or mismatching file or model), 2 bad arguments.");
   cmd->add_option("--model", opt->model_dir, "Model directory (model.json + weights.pt), e.g. models/h36m")
       ->required();
-  cmd->add_option("--context", opt->contexts, "Observed motion: a .bvh or .txt file, or a directory of them")
+  cmd->add_option("--context", opt->contexts,
+                  "Observed motion: a .bvh or .txt FILE[:FROM:TO] (frames FROM..TO-1), or a directory of them")
       ->required();
   cmd->add_option("--frames", opt->frames, "Frames to predict or generate")->check(CLI::PositiveNumber);
   cmd->add_option("--demo", opt->demo,
