@@ -31,6 +31,9 @@ constexpr const char* kFooter =
     "window, horizon, stride, subjects: [..], style-library, name, subject-timeout, max-bridge,\n"
     "status-period, backend, threads, log-period, endpoint-file, max-message-bytes, quiet);\n"
     "flags override it.\n"
+    "CURVE (docs/security.md): --curve-key NODE.key encrypts both sockets and admits only the publishers\n"
+    "whose public keys --allow-publishers lists (--allow-subscribers likewise for the subscribers); every\n"
+    "refused connection is logged with its key and counted in the status (auth).\n"
     "Bad input never stops the node: it is counted per subject and reason (status topic) and\n"
     "logged on stderr (one line per subject and reason per --log-period).\n"
     "Exit codes: 0 stopped by SIGINT/SIGTERM (after the window in flight and a last status);\n"
@@ -100,6 +103,9 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(root, "log-period", c.log_period_s, known);
     read(root, "quiet", c.quiet, known);
     read(root, "max-message-bytes", c.max_message_bytes, known);
+    read(root, "curve-key", c.curve_key, known);
+    read(root, "allow-publishers", c.allow_publishers, known);
+    read(root, "allow-subscribers", c.allow_subscribers, known);
   } catch (const YAML::Exception& e) {
     throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
   }
@@ -115,6 +121,9 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
   };
   if (root["model"]) rel(c.model);
   if (root["style-library"] || root["style_library"]) rel(c.style_library);
+  if (root["curve-key"] || root["curve_key"]) rel(c.curve_key);
+  if (root["allow-publishers"] || root["allow_publishers"]) rel(c.allow_publishers);
+  if (root["allow-subscribers"] || root["allow_subscribers"]) rel(c.allow_subscribers);
   return c;
 }
 
@@ -164,6 +173,17 @@ ParsedArgs parse_args(int argc, char** argv) {
   app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
       ->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 30));
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
+  std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
+  const std::string security = "CURVE security (docs/security.md)";
+  app.add_option("--curve-key", curve_key, "The node's key pair (stylecast keygen): CURVE on both sockets")
+      ->type_name("FILE.key")->group(security);
+  app.add_option("--allow-publishers", allow_publishers,
+                 "Public keys of the publishers to hear: a directory of *.pub, a .pub or a list file "
+                 "(required with --curve-key)")
+      ->type_name("DIR|FILE")->group(security);
+  app.add_option("--allow-subscribers", allow_subscribers,
+                 "Public keys of the subscribers to serve (default: any CURVE client with the node's public key)")
+      ->type_name("DIR|FILE")->group(security);
 
   ParsedArgs out;
   try {
@@ -196,7 +216,16 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (!subjects.empty()) c.subjects = subjects;
   if (quiet) c.quiet = true;
   if (max_bytes) c.max_message_bytes = *max_bytes;
+  if (curve_key) c.curve_key = *curve_key;
+  if (allow_publishers) c.allow_publishers = *allow_publishers;
+  if (allow_subscribers) c.allow_subscribers = *allow_subscribers;
   if (c.model.empty()) c.model = default_model_dir();
+  const std::string curve_source = config_file.empty() ? "--curve-key" : config_file;
+  if (c.curve_key.empty() && (!c.allow_publishers.empty() || !c.allow_subscribers.empty()))
+    throw InputError(curve_source, "an allow-list needs --curve-key (the node's key pair): without CURVE no key is checked");
+  if (!c.curve_key.empty() && c.allow_publishers.empty())
+    throw InputError(curve_source, "--curve-key needs --allow-publishers (the publishers' public keys): CURVE "
+                                   "without an allow-list would accept any publisher");
   if (c.backend != "eigen" && c.backend != "torch") throw InputError(config_file, "backend must be eigen or torch");
   if (c.sub.empty()) throw InputError(config_file.empty() ? "--sub" : config_file, "no endpoint to subscribe to");
   out.config = c;

@@ -27,6 +27,12 @@ struct NodeConfig {
   /// Payloads above this are rejected (OVERSIZE, counted); ZeroMQ's own limit is twice this.
   std::size_t max_message_bytes = std::size_t{4} << 20;
   bool quiet = false;
+  /// CURVE (docs/security.md): the node's own NAME.key; empty: no CURVE, plain ZeroMQ.
+  std::string curve_key;
+  /// Public keys of the publishers heard (a directory of *.pub or a key/list file); required with curve_key.
+  std::string allow_publishers;
+  /// Public keys of the subscribers served; empty: any CURVE client that has the node's public key.
+  std::string allow_subscribers;
 };
 
 /// Parses argv; returns the config, or an exit code (0 for --help, 2 for bad usage) after

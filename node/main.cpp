@@ -14,6 +14,7 @@
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/log.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
+#include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
 
@@ -38,6 +39,39 @@ void write_endpoint_file(const std::string& path, const std::string& endpoint) {
     if (!os) throw stylecast::InputError(path, "cannot write the endpoint file");
   }
   std::filesystem::rename(tmp, path);
+}
+
+// CURVE on both sockets (docs/security.md): the node is the CURVE server of the publishers its
+// SUB connects to and of the subscribers of its PUB; one authenticator answers for both.
+struct Security {
+  std::unique_ptr<stylecast::transport::ZapAuthenticator> authenticator;  // null: CURVE off
+  stylecast::transport::CurveKeyPair keys;
+  stylecast::msgs::AuthStatus status;  // allow-list sizes and the last refusal; counts added when published
+  std::string description;             // for the start-up line
+};
+
+Security start_security(const stylecast::node::NodeConfig& cfg, stylecast::transport::Context& context) {
+  namespace tr = stylecast::transport;
+  Security security;
+  if (cfg.curve_key.empty()) return security;
+  security.keys = tr::load_key_pair(cfg.curve_key);
+  if (tr::is_open_to_others(cfg.curve_key))
+    stylecast::runtime::log_line(stylecast::runtime::LogLevel::kWarning,
+                                 cfg.curve_key + ": the node's secret key is readable by others (chmod 600 it)");
+  tr::AllowList publishers = tr::AllowList::load(cfg.allow_publishers);
+  std::optional<tr::AllowList> subscribers;
+  if (!cfg.allow_subscribers.empty()) subscribers = tr::AllowList::load(cfg.allow_subscribers);
+  security.status.set_allowed_publishers(static_cast<std::uint32_t>(publishers.size()));
+  security.status.set_allowed_subscribers(subscribers ? static_cast<std::uint32_t>(subscribers->size()) : 0);
+  security.description = "CURVE on, node key " + security.keys.public_key + "; publishers: " +
+                         std::to_string(publishers.size()) + " key(s) from " + cfg.allow_publishers + "; subscribers: " +
+                         (subscribers ? std::to_string(subscribers->size()) + " key(s) from " + cfg.allow_subscribers
+                                      : std::string("any CURVE client with the node's public key"));
+  std::vector<tr::ZapAuthenticator::Policy> policies;
+  policies.push_back({std::string(tr::kPublisherDomain), std::move(publishers)});
+  policies.push_back({std::string(tr::kSubscriberDomain), std::move(subscribers)});
+  security.authenticator = std::make_unique<tr::ZapAuthenticator>(context, std::move(policies));
+  return security;
 }
 
 }  // namespace
@@ -88,6 +122,8 @@ int main(int argc, char** argv) {
 
   try {
     transport::Context context;
+    // Before the sockets, which it outlives: a CURVE socket refuses everyone without it.
+    Security security = start_security(cfg, context);
     transport::SocketOptions sopt;
     // ZeroMQ disconnects a peer over its limit (the message is lost, uncounted); with twice the
     // codec's bound an oversize message still reaches the codec and is counted.
@@ -95,7 +131,10 @@ int main(int argc, char** argv) {
     transport::DecodeOptions dopt;
     dopt.max_payload_bytes = cfg.max_message_bytes;
     sopt.receive_high_water_mark = 100000;  // queue rather than lose frames while computing
+    if (security.authenticator) sopt.curve = transport::curve_server_options(security.keys, transport::kPublisherDomain);
     transport::Subscriber sub(context, sopt);
+    // From here on sopt is the PUB's: its CURVE clients are subscribers.
+    sopt.curve.zap_domain = std::string(transport::kSubscriberDomain);
     for (const auto& e : cfg.sub) sub.connect(e);
     if (cfg.subjects.empty()) {
       for (const char* prefix : {"pose/", "skeleton/", "style/"}) sub.subscribe_prefix(prefix);
@@ -119,20 +158,62 @@ int main(int argc, char** argv) {
                             std::to_string(tracker.horizon()) + ", stride " + std::to_string(tracker.stride()) +
                             ", " + std::to_string(library.size()) + " preset(s); publishing on " + endpoint +
                             ", subscribed to " + std::to_string(cfg.sub.size()) + " endpoint(s)");
+    if (!cfg.quiet && security.authenticator) runtime::log_line(LogLevel::kInfo, security.description);
 
     auto publish_status = [&](Clock::time_point now) {
       msgs::NodeStatus st = tracker.status(now);
       st.mutable_header()->set_publisher_id(cfg.name);
       *st.mutable_start_time() = start_wall;
+      if (security.authenticator) {
+        msgs::AuthStatus& auth = *st.mutable_auth();
+        auth = security.status;
+        const auto publishers = security.authenticator->counts(transport::kPublisherDomain);
+        const auto subscribers = security.authenticator->counts(transport::kSubscriberDomain);
+        auth.set_publishers_accepted(publishers.accepted);
+        auth.set_publishers_rejected(publishers.rejected);
+        auth.set_subscribers_accepted(subscribers.accepted);
+        auth.set_subscribers_rejected(subscribers.rejected);
+      }
       pub.stamp(status_topic, *st.mutable_header());
       *st.mutable_header()->mutable_capture_time() = st.header().publish_time();
       pub.publish(status_topic, st);
     };
+    std::uint64_t handshake_failures_logged = 0;
     auto flush_notices = [&](Clock::time_point now) {
       for (const auto& n : tracker.take_notices()) {
         if (cfg.quiet && n.level == runtime::Notice::Level::kInfo) continue;
         log.log(n.level == runtime::Notice::Level::kInfo ? LogLevel::kInfo : LogLevel::kWarning, n.subject, n.key,
                 n.text, now);
+      }
+      // Every refusal is logged (one line per key and domain per --log-period) with the key.
+      if (security.authenticator) {
+        for (const auto& d : security.authenticator->take_decisions()) {
+          const std::string peer = d.domain == transport::kPublisherDomain ? "publisher" : "subscriber";
+          if (d.accepted) {
+            if (!cfg.quiet)
+              log.log(LogLevel::kInfo, "", "curve-accepted:" + d.domain + ":" + d.public_key,
+                      "CURVE: accepted " + peer + (d.name.empty() ? std::string() : " '" + d.name + "'") + " (key " +
+                          d.public_key + ") from " + d.address,
+                      now);
+            continue;
+          }
+          security.status.set_last_rejected_key(d.public_key);
+          security.status.set_last_rejected_address(d.address);
+          security.status.set_last_rejected_reason(d.reason);
+          log.log(LogLevel::kWarning, "", "curve-rejected:" + d.domain + ":" + d.public_key,
+                  "CURVE: rejected " + peer + " key " + (d.public_key.empty() ? "(none)" : d.public_key) + " from " +
+                      d.address + " (ZAP domain " + d.domain + "): " + d.reason,
+                  now);
+        }
+      }
+      // Handshakes with the publishers (CURVE on one side only, a refused key): libzmq says nothing.
+      if (sub.handshake_failure_count() > handshake_failures_logged) {
+        handshake_failures_logged = sub.handshake_failure_count();
+        if (const auto failure = sub.last_handshake_failure())
+          log.log(LogLevel::kWarning, "", "handshake:" + failure->endpoint,
+                  "handshake with publisher " + failure->endpoint + " failed: " + failure->reason +
+                      "; retrying with back-off",
+                  now);
       }
     };
     auto handle = [&](const transport::Multipart& frames, Clock::time_point now) {

@@ -14,6 +14,7 @@
 #include "scenario.hpp"
 #include "simulator.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
 
 namespace {
@@ -153,6 +154,15 @@ int main(int argc, char** argv) {
   app.add_option("--fault-log", options.fault_log, "Write one JSON line per injected fault to FILE")
       ->type_name("FILE")->group(faults);
 
+  const std::string security = "CURVE security (docs/security.md)";
+  std::string curve_key, curve_server_key;
+  app.add_option("--curve-key", curve_key, "This publisher's key pair (stylecast keygen); its NAME.pub must be in the "
+                                           "node's --allow-publishers")
+      ->type_name("FILE.key")->check(CLI::ExistingFile)->group(security);
+  app.add_option("--curve-server-key", curve_server_key, "The node's public key (its NAME.pub): only that node can "
+                                                         "read the streams")
+      ->type_name("FILE.pub")->check(CLI::ExistingFile)->group(security);
+
   const std::string output = "Output";
   app.add_flag("-q,--quiet", options.quiet, "No start-up and status lines")->group(output);
   app.add_option("--status-period", options.status_period_s, "Seconds between status lines")
@@ -170,6 +180,18 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (curve_key.empty() != curve_server_key.empty()) {
+      std::cerr << "stylecast-sim: CURVE needs both --curve-key (this publisher's key pair) and --curve-server-key "
+                   "(the node's public key)\n";
+      return 2;
+    }
+    if (!curve_key.empty()) {
+      options.curve = transport::curve_client_options(transport::load_key_pair(curve_key),
+                                                      transport::load_public_key(curve_server_key));
+      if (!options.quiet)
+        std::cerr << "stylecast-sim: CURVE on: publishing as " << options.curve.public_key << " (" << curve_key
+                  << ") to the node " << options.curve.server_key << " (" << curve_server_key << ")\n";
+    }
     if (duration_s > 0.0) options.duration_s = duration_s;
     options.latch_period = std::chrono::milliseconds(latch_period_ms);
     options.faults.validate();

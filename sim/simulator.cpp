@@ -135,7 +135,12 @@ struct Simulator::Impl {
   Impl(SimOptions opts, std::ostream& log_stream)
       : options(std::move(opts)),
         log(log_stream),
-        publisher(context, options.publisher_id),
+        publisher(context, options.publisher_id,
+                  [&] {
+                    transport::SocketOptions socket_options;
+                    socket_options.curve = options.curve;
+                    return socket_options;
+                  }()),
         latched(publisher, options.latch_period),
         outbox(options.faults) {
     if (!(options.rate > 0.0) || !std::isfinite(options.rate))

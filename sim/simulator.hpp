@@ -20,6 +20,7 @@
 #include "faults.hpp"
 #include "replay.hpp"
 #include "scenario.hpp"
+#include "stylecast/transport/socket.hpp"
 
 namespace stylecast::sim {
 
@@ -37,6 +38,8 @@ struct SimOptions {
   /// For the H3.6M text files of style demonstrations.
   ClipOptions clip_options;
   std::string publisher_id = "sim";
+  /// CURVE on the PUB socket (docs/security.md): the simulator is a client of the node.
+  transport::CurveOptions curve;
   std::chrono::milliseconds latch_period{250};
   double status_period_s = 5.0;
   /// No start-up or status lines (errors and the final summary line are still printed).

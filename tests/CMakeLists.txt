@@ -130,3 +130,17 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
   add_dependencies(test_replay_integration stylecast-node stylecast-sim)
   gtest_discover_tests(test_replay_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
 endif()
+
+# CURVE access control: stylecast keygen, a node with allow-lists, a listed and an unlisted
+# stylecast-sim, subscribers with and without keys (docs/security.md).
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  add_executable(test_security_integration integration/security/security_integration_test.cpp)
+  target_link_libraries(test_security_integration PRIVATE stylecast_transport GTest::gtest GTest::gtest_main)
+  target_include_directories(test_security_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(test_security_integration PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(test_security_integration stylecast stylecast-node stylecast-sim)
+  gtest_discover_tests(test_security_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+endif()

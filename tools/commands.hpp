@@ -18,5 +18,6 @@ void add_topic_commands(CLI::App& app);    // stylecast topic list|echo|hz ENDPO
 void add_score_command(CLI::App& app);     // stylecast topic score --sub EP ... (after add_topic_commands)
 void add_launch_commands(CLI::App& app);   // stylecast launch FILE.yaml [--duration S]
 void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --out FILE.png
+void add_keygen_command(CLI::App& app);    // stylecast keygen --out DIR --name NAME
 
 }  // namespace stylecast::tools

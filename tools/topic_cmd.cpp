@@ -21,6 +21,7 @@
 
 #include "commands.hpp"
 #include "stylecast/transport/message_summary.hpp"
+#include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
 #include "stylecast/transport/topic.hpp"
@@ -88,6 +89,9 @@ struct TopicOptions {
   std::size_t max_values = 8;
   // hz
   std::size_t window = tr::TopicStatistics::kDefaultWindow;
+  // CURVE (docs/security.md)
+  std::string curve_key;         // this side's NAME.key
+  std::string curve_server_key;  // the publisher's (node's) NAME.pub: this side is the client
 };
 
 [[noreturn]] void fail(const TopicOptions& opt, int code, const std::string& message) {
@@ -173,15 +177,43 @@ std::string filters_text(const TopicOptions& opt) {
   return out;
 }
 
+// The subscriber and, when it is a CURVE server, the authenticator it needs (destroyed after it).
+struct Connection {
+  std::unique_ptr<tr::ZapAuthenticator> authenticator;
+  tr::Subscriber subscriber;
+};
+
+// CURVE roles: with --curve-server-key this side is a client of the publisher (a node's PUB);
+// its own key is --curve-key or, without one, a fresh key pair (enough for a node that admits
+// any subscriber). With --curve-key alone it is a server, as the node is towards publishers: a
+// CURVE publisher such as stylecast-sim only talks to the holder of the key it was given, and
+// whoever holds that key may listen; any client is admitted.
+tr::SocketOptions socket_options(const TopicOptions& opt, tr::Context& context,
+                                 std::unique_ptr<tr::ZapAuthenticator>& authenticator) {
+  tr::SocketOptions options;
+  if (opt.curve_key.empty() && opt.curve_server_key.empty()) return options;
+  const tr::CurveKeyPair own = opt.curve_key.empty() ? tr::generate_curve_key_pair() : tr::load_key_pair(opt.curve_key);
+  if (!opt.curve_server_key.empty()) {
+    options.curve = tr::curve_client_options(own, tr::load_public_key(opt.curve_server_key));
+  } else {
+    options.curve = tr::curve_server_options(own, tr::kPublisherDomain);
+    authenticator = std::make_unique<tr::ZapAuthenticator>(
+        context, std::vector<tr::ZapAuthenticator::Policy>{{std::string(tr::kPublisherDomain), std::nullopt}});
+  }
+  return options;
+}
+
 // Connects and subscribes; exits 1 (bad endpoint) or 2 (bad filter) with a message.
-tr::Subscriber open_subscriber(const TopicOptions& opt) {
+Connection open_subscriber(const TopicOptions& opt) {
   check_endpoint(opt);
   std::vector<TopicFilter> filters;
   for (const std::string& t : opt.topics) filters.push_back(parse_filter(opt, t));
   if (filters.empty()) filters.push_back({"", true});
   try {
     tr::Context context;
-    tr::Subscriber subscriber(context);
+    std::unique_ptr<tr::ZapAuthenticator> authenticator;
+    const tr::SocketOptions options = socket_options(opt, context, authenticator);
+    tr::Subscriber subscriber(context, options);
     subscriber.connect(opt.endpoint);
     for (const TopicFilter& f : filters) {
       if (f.prefix)
@@ -189,7 +221,7 @@ tr::Subscriber open_subscriber(const TopicOptions& opt) {
       else
         subscriber.subscribe(f.text);
     }
-    return subscriber;
+    return Connection{std::move(authenticator), std::move(subscriber)};
   } catch (const tr::TransportError& e) {
     fail(opt, kExitBadEndpoint, "cannot connect to '" + opt.endpoint + "': " + e.what());
   }
@@ -227,6 +259,7 @@ class ReceiveLoop {
     } catch (const tr::TransportError& e) {
       fail(opt_, kExitBadEndpoint, std::string("receive from '") + opt_.endpoint + "': " + e.what());
     }
+    warn_if_handshake_failed();
     if (!frames) return std::nullopt;
     ++received_;
     auto decoded = tr::decode(*frames);
@@ -239,6 +272,15 @@ class ReceiveLoop {
   Clock::time_point start() const { return start_; }
 
  private:
+  // ZeroMQ retries a refused handshake forever in silence: say once why nothing arrives.
+  void warn_if_handshake_failed() {
+    if (handshake_warned_ || opt_.quiet || subscriber_.handshake_failure_count() == 0) return;
+    handshake_warned_ = true;
+    const auto failure = subscriber_.last_handshake_failure();
+    std::cerr << "stylecast topic " << opt_.command << ": handshake with " << failure->endpoint
+              << " failed: " << failure->reason << "; retrying (see docs/security.md)\n";
+  }
+
   void warn_if_silent(Clock::time_point now) {
     if (received_ > 0 || warned_ || opt_.quiet || now - start_ < kSilenceHint) return;
     warned_ = true;
@@ -253,6 +295,7 @@ class ReceiveLoop {
   Clock::time_point start_, deadline_;
   std::uint64_t received_ = 0;
   bool warned_ = false;
+  bool handshake_warned_ = false;
 };
 
 std::string type_frame(const tr::Multipart& frames) {
@@ -298,7 +341,8 @@ Json rejected_json(const tr::TopicReport& r) {
 // list
 
 void run_list(const TopicOptions& opt) {
-  tr::Subscriber subscriber = open_subscriber(opt);
+  Connection connection = open_subscriber(opt);
+  tr::Subscriber& subscriber = connection.subscriber;
   if (!opt.quiet)
     std::cerr << "stylecast topic list: listening on " << opt.endpoint << " for " << opt.duration_s
               << " s (Ctrl-C to stop early)\n";
@@ -406,7 +450,8 @@ std::string echo_json_line(const Received& r) {
 }
 
 void run_echo(const TopicOptions& opt) {
-  tr::Subscriber subscriber = open_subscriber(opt);
+  Connection connection = open_subscriber(opt);
+  tr::Subscriber& subscriber = connection.subscriber;
   tr::SummaryOptions summary;
   summary.full = opt.full;
   summary.max_values = opt.max_values;
@@ -516,7 +561,8 @@ void print_rates(const TopicOptions& opt, const tr::TopicStatistics& stats, doub
 }
 
 void run_hz(const TopicOptions& opt) {
-  tr::Subscriber subscriber = open_subscriber(opt);
+  Connection connection = open_subscriber(opt);
+  tr::Subscriber& subscriber = connection.subscriber;
   tr::TopicStatistics stats(opt.window);
   ReceiveLoop loop(opt, subscriber);
   Clock::time_point previous_tick = loop.start();
@@ -568,6 +614,19 @@ void add_common(CLI::App* cmd, const std::shared_ptr<TopicOptions>& opt, bool de
     cmd->add_option("--duration", opt->duration_s, "Seconds to listen (default: until Ctrl-C)")
         ->check(CLI::PositiveNumber);
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress or hint lines on stderr");
+  const std::string security = "CURVE security (docs/security.md)";
+  cmd->add_option("--curve-key", opt->curve_key,
+                  "This side's key pair (stylecast keygen). Alone: act as the CURVE server a publisher such as "
+                  "stylecast-sim expects (give it the node's key)")
+      ->type_name("FILE.key")
+      ->check(CLI::ExistingFile)
+      ->group(security);
+  cmd->add_option("--curve-server-key", opt->curve_server_key,
+                  "The publisher's public key (a CURVE node's NAME.pub): connect as its client, with --curve-key "
+                  "or a fresh key pair")
+      ->type_name("FILE.pub")
+      ->check(CLI::ExistingFile)
+      ->group(security);
 }
 
 }  // namespace

@@ -13,15 +13,12 @@
 #include <arpa/inet.h>
 #include <zmq.hpp>
 
+#include "context_state.hpp"
+#include "internal.hpp"
+#include "stylecast/transport/security.hpp"
 #include "stylecast/transport/time.hpp"
 
 namespace stylecast::transport {
-
-namespace detail {
-struct ContextState {
-  zmq::context_t context;
-};
-}  // namespace detail
 
 namespace {
 
@@ -37,6 +34,40 @@ void check_endpoint(std::string_view endpoint, const char* operation) {
                        EINVAL);
 }
 
+// ZMQ_ZAP_ENFORCE_DOMAIN (a draft option in libzmq 4.3, compiled into Debian's build): without
+// it, a CURVE server whose context has no ZAP handler accepts every client.
+constexpr int kZapEnforceDomain = 93;
+
+void check_key(const std::string& key, const char* what) {
+  if (!is_z85_key(key))
+    throw std::invalid_argument(std::string("CurveOptions::") + what + ": expected a 40-character Z85 CURVE key, got " +
+                                std::to_string(key.size()) + " characters");
+}
+
+void apply_curve(zmq::socket_t& socket, const CurveOptions& curve) {
+  if (curve.role == CurveOptions::Role::kOff) return;
+  if (!curve_available())
+    throw TransportError("CURVE security requested, but this libzmq was built without CURVE", ENOTSUP);
+  check_key(curve.secret_key, "secret_key");
+  if (!curve.public_key.empty()) check_key(curve.public_key, "public_key");
+  if (curve.role == CurveOptions::Role::kServer) {
+    if (curve.zap_domain.empty()) throw std::invalid_argument("CurveOptions::zap_domain: a CURVE server needs a ZAP domain");
+    socket.set(zmq::sockopt::curve_server, true);
+    socket.set(zmq::sockopt::curve_secretkey, curve.secret_key);
+    if (!curve.public_key.empty()) socket.set(zmq::sockopt::curve_publickey, curve.public_key);
+    socket.set(zmq::sockopt::zap_domain, curve.zap_domain);
+    const int enforce = 1;
+    // Fail closed where the option exists; elsewhere the authenticator must simply run first.
+    (void)zmq_setsockopt(socket.handle(), kZapEnforceDomain, &enforce, sizeof enforce);
+  } else {
+    check_key(curve.server_key, "server_key");
+    socket.set(zmq::sockopt::curve_serverkey, curve.server_key);
+    socket.set(zmq::sockopt::curve_publickey,
+               curve.public_key.empty() ? curve_public_key(curve.secret_key) : curve.public_key);
+    socket.set(zmq::sockopt::curve_secretkey, curve.secret_key);
+  }
+}
+
 zmq::socket_t make_socket(detail::ContextState& state, zmq::socket_type type, const SocketOptions& options) {
   if (options.max_message_bytes == 0) throw std::invalid_argument("SocketOptions::max_message_bytes must be > 0");
   try {
@@ -48,6 +79,7 @@ zmq::socket_t make_socket(detail::ContextState& state, zmq::socket_type type, co
     const auto max_bytes = static_cast<std::int64_t>(
         std::min<std::size_t>(options.max_message_bytes, static_cast<std::size_t>(std::numeric_limits<std::int64_t>::max())));
     socket.set(zmq::sockopt::maxmsgsize, max_bytes);
+    apply_curve(socket, options.curve);
     return socket;
   } catch (const zmq::error_t& e) {
     rethrow(e, "creating a ZeroMQ socket");
@@ -166,18 +198,28 @@ void Publisher::publish_raw(const Multipart& frames) {
 // Subscriber
 
 struct Subscriber::Impl {
+  using Clock = std::chrono::steady_clock;
   std::shared_ptr<detail::ContextState> context;
   zmq::socket_t socket;
-  // PAIR that receives the DISCONNECTED events of `socket` (see restore_dropped_connections).
-  // Only that event is enabled and every receive drains it: libzmq blocks its I/O thread
-  // when a monitor's queue is full (about 2000 events), which needs that many drops
-  // without a single receive call in between.
+  // PAIR that receives the DISCONNECTED and handshake events of `socket` (see
+  // restore_dropped_connections). Only those are enabled and every receive drains them:
+  // libzmq blocks its I/O thread when a monitor's queue is full (about 2000 events), which
+  // needs that many connections without a single receive call in between.
   zmq::socket_t monitor;
   SocketOptions options;
   std::set<std::string, std::less<>> exact_topics;
   std::vector<std::string> prefixes;
   std::vector<std::string> connected;  // endpoints as given to connect()
   std::uint64_t restored = 0;
+  // Endpoints whose handshake failed, disconnected until `due` (see on_handshake_failed).
+  struct Retry {
+    Clock::time_point due{};
+    std::chrono::milliseconds backoff{0};
+    bool pending = false;
+  };
+  std::map<std::string, Retry, std::less<>> retries;  // by endpoint as given to connect()
+  std::uint64_t handshake_failures = 0;
+  std::optional<HandshakeFailure> last_failure;
 
   Impl(std::shared_ptr<detail::ContextState> state, const SocketOptions& socket_options)
       : context(std::move(state)), options(socket_options) {
@@ -185,7 +227,9 @@ struct Subscriber::Impl {
     static std::atomic<std::uint64_t> counter{0};
     const std::string address = "inproc://stylecast.subscriber-monitor." + std::to_string(counter++);
     try {
-      if (zmq_socket_monitor(socket.handle(), address.c_str(), ZMQ_EVENT_DISCONNECTED) != 0) throw zmq::error_t();
+      constexpr int kEvents = ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
+                              ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH;
+      if (zmq_socket_monitor(socket.handle(), address.c_str(), kEvents) != 0) throw zmq::error_t();
       monitor = zmq::socket_t(context->context, zmq::socket_type::pair);
       monitor.set(zmq::sockopt::linger, 0);
       monitor.connect(address);
@@ -205,36 +249,124 @@ struct Subscriber::Impl {
                        [&](const std::string& prefix) { return topic.substr(0, prefix.size()) == prefix; });
   }
 
+  // The connect()ed endpoints an event of `address` may belong to. The event names the
+  // numeric address: an endpoint given by host name cannot match it, so an unmatched event
+  // stands for those. Events of connections accepted by bind() match nothing and touch only
+  // host-name endpoints.
+  std::vector<std::string> endpoints_of(const std::string& address) const {
+    const bool known = std::find(connected.begin(), connected.end(), address) != connected.end();
+    std::vector<std::string> out;
+    for (const std::string& endpoint : connected)
+      if (known ? endpoint == address : !is_numeric_endpoint(endpoint)) out.push_back(endpoint);
+    return out;
+  }
+
+  void reconnect(const std::string& endpoint) {
+    try {
+      socket.disconnect(endpoint);
+    } catch (const zmq::error_t&) {
+      // ENOENT: libzmq already dropped it (the protocol-error case).
+    }
+    socket.connect(endpoint);
+    ++restored;
+  }
+
+  std::string handshake_reason(int event, std::uint32_t value) const {
+    const bool server = options.curve.role == CurveOptions::Role::kServer;
+    const bool client = options.curve.role == CurveOptions::Role::kClient;
+    if (event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
+      const std::string status = "status " + std::to_string(value);
+      if (server) return "authentication refused the peer's key (" + status + "): it is not in the allow-list";
+      if (client) return "the server refused this side's key (" + status + "): it is not in the server's allow-list";
+      return "authentication failed (" + status + ")";
+    }
+    if (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL) {
+      if (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH)
+        return std::string("security mismatch: ") +
+               (options.curve.role == CurveOptions::Role::kOff ? "the peer uses CURVE and this side does not"
+                                                               : "the peer does not use CURVE, or has the same CURVE role");
+      if (value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC)
+        return "CURVE cryptographic error: the client does not have this server's public key";
+      return internal::printf_string("protocol error 0x%08x during the handshake", static_cast<unsigned>(value));
+    }
+    if (client) return "the peer closed the connection during the handshake: wrong server key, or not a CURVE server";
+    if (server) return "the peer closed the connection during the handshake: it may not use CURVE";
+    return "the peer closed the connection during the handshake: it may require CURVE, which this side does not use";
+  }
+
+  // A handshake that failed (a refused key, a wrong server key, CURVE on one side only) fails
+  // again: libzmq retries at once, or after a client's key was refused never at all. So the
+  // endpoint is disconnected now and connected again after a back-off, doubling per failure.
+  void on_handshake_failed(int event, std::uint32_t value, const std::string& address, Clock::time_point now) {
+    ++handshake_failures;
+    last_failure = HandshakeFailure{address, handshake_reason(event, value)};
+    for (const std::string& endpoint : endpoints_of(address)) {
+      Retry& retry = retries[endpoint];
+      if (retry.pending) continue;
+      try {
+        socket.disconnect(endpoint);
+      } catch (const zmq::error_t&) {
+        // ENOENT: libzmq dropped it already.
+      }
+      retry.backoff = retry.backoff.count() == 0 ? kHandshakeRetryFirst : std::min(2 * retry.backoff, kHandshakeRetryMax);
+      retry.due = now + retry.backoff;
+      retry.pending = true;
+    }
+  }
+
+  Clock::time_point next_retry_due() const {
+    Clock::time_point due = Clock::time_point::max();
+    for (const auto& [endpoint, retry] : retries)
+      if (retry.pending) due = std::min(due, retry.due);
+    return due;
+  }
+
   // A peer that violates the protocol, e.g. sends a frame over ZMQ_MAXMSGSIZE, is a
   // "protocol error" for libzmq, which then closes the connection and, unlike after a
   // network error, never reconnects: one bad message would cut a node off its publisher
   // for good. So on every DISCONNECTED event the endpoint is disconnected (if libzmq still
-  // has it) and connected anew; the subscriptions are re-sent by ZeroMQ itself.
+  // has it) and connected anew; the subscriptions are re-sent by ZeroMQ itself. Endpoints
+  // whose handshake failed wait for their back-off instead.
   void restore_dropped_connections() {
     zmq::message_t event;
     zmq::message_t address;
     try {
+      const Clock::time_point now = Clock::now();
       while (monitor.recv(event, zmq::recv_flags::dontwait)) {
         if (!event.more() || !monitor.recv(address, zmq::recv_flags::none)) continue;
         std::uint16_t id = 0;
+        std::uint32_t value = 0;
         if (event.size() >= sizeof id) std::memcpy(&id, event.data(), sizeof id);
-        if (id != ZMQ_EVENT_DISCONNECTED) continue;
-        const std::string dropped = address.to_string();
-        // The event names the numeric address: an endpoint given by host name cannot match
-        // it, so an unmatched event restores those (each is disconnected first, so nothing
-        // is connected twice). Events of connections accepted by bind() match nothing and
-        // touch only host-name endpoints.
-        const bool known = std::find(connected.begin(), connected.end(), dropped) != connected.end();
-        for (const std::string& endpoint : connected) {
-          if (known ? endpoint != dropped : is_numeric_endpoint(endpoint)) continue;
-          try {
-            socket.disconnect(endpoint);
-          } catch (const zmq::error_t&) {
-            // ENOENT: libzmq already dropped it (the protocol-error case).
-          }
-          socket.connect(endpoint);
-          ++restored;
+        if (event.size() >= sizeof id + sizeof value)
+          std::memcpy(&value, static_cast<const char*>(event.data()) + sizeof id, sizeof value);
+        const std::string peer = address.to_string();
+        switch (id) {
+          case ZMQ_EVENT_HANDSHAKE_SUCCEEDED:
+            for (const std::string& endpoint : endpoints_of(peer)) {
+              auto it = retries.find(endpoint);
+              if (it != retries.end() && !it->second.pending) retries.erase(it);
+            }
+            break;
+          case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
+          case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
+          case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
+            on_handshake_failed(id, value, peer, now);
+            break;
+          case ZMQ_EVENT_DISCONNECTED:
+            for (const std::string& endpoint : endpoints_of(peer)) {
+              auto it = retries.find(endpoint);
+              if (it == retries.end() || !it->second.pending) reconnect(endpoint);
+            }
+            break;
+          default:
+            break;
         }
+      }
+      for (auto& [endpoint, retry] : retries) {
+        if (!retry.pending || retry.due > now) continue;
+        retry.pending = false;  // the back-off stays until a handshake succeeds
+        socket.connect(endpoint);
+        ++restored;
       }
     } catch (const zmq::error_t& e) {
       if (e.num() != EINTR) rethrow(e, "restoring a dropped connection");
@@ -280,6 +412,8 @@ void Subscriber::connect(std::string_view endpoint) {
 }
 
 std::uint64_t Subscriber::restored_connection_count() const { return impl_->restored; }
+std::uint64_t Subscriber::handshake_failure_count() const { return impl_->handshake_failures; }
+std::optional<Subscriber::HandshakeFailure> Subscriber::last_handshake_failure() const { return impl_->last_failure; }
 std::string Subscriber::bind(std::string_view endpoint) { return bind_socket(impl_->socket, endpoint); }
 
 void Subscriber::subscribe(std::string_view topic) {
@@ -310,12 +444,15 @@ std::optional<Multipart> Subscriber::receive_raw(std::chrono::milliseconds timeo
       if (impl_->wanted(frames->front())) return frames;
       continue;
     }
-    const auto remaining = deadline - Clock::now();
+    const Clock::time_point now = Clock::now();
+    const auto remaining = deadline - now;
     if (remaining <= Clock::duration::zero()) return std::nullopt;
+    // Wake up for a reconnection after a handshake back-off too.
+    const auto wait = std::min<Clock::duration>(remaining, std::max(impl_->next_retry_due() - now, Clock::duration::zero()));
     zmq_pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0}, {impl_->monitor.handle(), 0, ZMQ_POLLIN, 0}};
     try {
       // Round up so a sub-millisecond remainder still waits instead of spinning.
-      zmq::poll(items, 2, std::chrono::ceil<std::chrono::milliseconds>(remaining));
+      zmq::poll(items, 2, std::chrono::ceil<std::chrono::milliseconds>(wait));
     } catch (const zmq::error_t& e) {
       if (e.num() != EINTR) rethrow(e, "poll");
     }

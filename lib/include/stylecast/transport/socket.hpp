@@ -37,6 +37,24 @@ class TransportError : public std::runtime_error {
   int error_number_;
 };
 
+/// ZeroMQ CURVE security of one socket (docs/security.md): encryption, and authentication
+/// of the peers. Off by default. Keys are Z85 text (40 characters); key files, allow-lists and
+/// the ZAP authenticator are in stylecast/transport/security.hpp.
+///
+/// A server authenticates its clients: each connection's client key goes to the ZAP
+/// authenticator of the socket's Context, which must be running before the socket binds or
+/// connects (without one, every connection is refused: the socket fails closed). A client
+/// must know the server's public key and proves it holds its own secret key. The role is
+/// independent of bind/connect: the node's SUB connects to publishers and is their server.
+struct CurveOptions {
+  enum class Role { kOff, kServer, kClient };
+  Role role = Role::kOff;
+  std::string public_key;  ///< this socket's key pair
+  std::string secret_key;
+  std::string server_key;  ///< kClient: the server's public key
+  std::string zap_domain;  ///< kServer: the domain the authenticator sees for this socket
+};
+
 /// Per-socket options. Linger is always 0: closing a socket never waits for unsent data
 /// (a node shutting down must not hang on a dead peer).
 struct SocketOptions {
@@ -49,6 +67,9 @@ struct SocketOptions {
   /// message and whatever was queued behind it are lost, and the Subscriber reconnects),
   /// the codec's payload bound, and the largest payload Publisher::publish sends.
   std::size_t max_message_bytes = kDefaultMaxMessageBytes;
+  /// CURVE (off: plain ZMTP, as without this option). Invalid keys throw
+  /// std::invalid_argument when the socket is created.
+  CurveOptions curve;
 };
 
 namespace detail {
@@ -57,6 +78,8 @@ struct ContextState;  // the ZeroMQ context, defined in socket.cpp
 
 /// A ZeroMQ context: owns the I/O thread. Cheap to copy (a shared handle); sockets keep
 /// their context alive, so it may go out of scope before them.
+class ZapAuthenticator;  // stylecast/transport/security.hpp
+
 class Context {
  public:
   /// Throws TransportError if ZeroMQ cannot create a context.
@@ -65,6 +88,7 @@ class Context {
  private:
   friend class Publisher;
   friend class Subscriber;
+  friend class ZapAuthenticator;
   std::shared_ptr<detail::ContextState> state_;
 };
 
@@ -142,6 +166,21 @@ class Subscriber {
   /// subscriber then connects again itself (while receive/receive_raw are being called).
   std::uint64_t restored_connection_count() const;
 
+  /// A connection that failed its security handshake: with CURVE, a key the server refused,
+  /// the wrong server key, or one side without CURVE. libzmq would retry at once, forever
+  /// (or, after some failures, never); the subscriber instead connects again after a back-off
+  /// that doubles from kHandshakeRetryFirst to kHandshakeRetryMax and restarts after a
+  /// successful handshake.
+  struct HandshakeFailure {
+    std::string endpoint;  ///< as libzmq reports it (a numeric address for tcp://)
+    std::string reason;    ///< what failed and the likely cause, one line
+  };
+  /// Failed handshakes so far (every attempt counts) and the most recent one.
+  std::uint64_t handshake_failure_count() const;
+  std::optional<HandshakeFailure> last_handshake_failure() const;
+
+  static constexpr std::chrono::milliseconds kHandshakeRetryFirst{500};
+  static constexpr std::chrono::milliseconds kHandshakeRetryMax{10000};
   static constexpr std::size_t kMaxKeptFrames = 8;
 
  private:
