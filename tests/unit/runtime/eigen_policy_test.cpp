@@ -1,6 +1,6 @@
 // The Eigen implementation of the network against libtorch (MotionModel), on the shipped
-// models: the same style latents and the same predicted windows, to 1e-5 (relative to the
-// value's magnitude where it exceeds 1, e.g. root positions in cm).
+// models: the same style latents and the same predicted windows, every step to 1e-5 (relative
+// to its magnitude where it exceeds 1, e.g. root positions in cm).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -30,6 +30,10 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
   return poses;
 }
 
+/// Every predicted step (the first frame, then each frame's change from the one before) to
+/// `tol`, relative to its magnitude where that exceeds 1. Steps, not positions: the root's
+/// position integrates the steps, so the float rounding of two summation orders (BLAS vs
+/// libtorch's GRU, ~1e-6 of a step) adds up linearly over the horizon (1e-4 cm after 30 frames).
 void expect_close(const kinematics::PoseSequence& eigen, const kinematics::PoseSequence& torch, double tol) {
   ASSERT_EQ(eigen.rows(), torch.rows());
   ASSERT_EQ(eigen.cols(), torch.cols());
@@ -37,7 +41,9 @@ void expect_close(const kinematics::PoseSequence& eigen, const kinematics::PoseS
   Eigen::Index wr = 0, wc = 0;
   for (Eigen::Index r = 0; r < eigen.rows(); ++r)
     for (Eigen::Index c = 0; c < eigen.cols(); ++c) {
-      const double err = std::abs(eigen(r, c) - torch(r, c)) / std::max(1.0, std::abs(torch(r, c)));
+      const double e = r > 0 ? eigen(r, c) - eigen(r - 1, c) : eigen(r, c);
+      const double t = r > 0 ? torch(r, c) - torch(r - 1, c) : torch(r, c);
+      const double err = std::abs(e - t) / std::max(1.0, std::abs(t));
       if (err > worst) worst = err, wr = r, wc = c;
     }
   EXPECT_LE(worst, tol) << "frame " << wr << " value " << wc << ": eigen " << eigen(wr, wc) << " torch "
