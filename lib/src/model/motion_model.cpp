@@ -60,7 +60,10 @@ void validate_info(const ModelInfo& info) {
       c.demo_length < 2 || c.demo_min < 2)
     throw std::invalid_argument("model: configuration sizes must be positive (history, demo_length >= 2)");
   if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
-  if (c.local_motion && !c.canonicalise) throw std::invalid_argument("model: local_motion needs canonicalise");
+  if (c.local_motion != c.canonicalise)
+    throw std::invalid_argument(c.canonicalise ? "model: canonicalise without local_motion is the first locomotion models' "
+                                                 "representation (re-encoding every window), no longer read: retrain"
+                                               : "model: local_motion needs canonicalise");
   if (!n.rotation_references.empty() && static_cast<int>(n.rotation_references.size()) != info.skeleton.joint_count())
     throw std::invalid_argument("model: one rotation reference per joint");
   for (const auto& r : n.rotation_references)
@@ -234,16 +237,7 @@ torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const 
 
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
                         kinematics::CanonicalFrame* frame) {
-  PoseSequence rows;
-  if (!info.config.canonicalise) {
-    rows = poses;
-  } else if (info.config.local_motion) {
-    rows = kinematics::to_local(info.skeleton, poses, reference, frame);
-  } else {
-    const auto f = kinematics::canonical_frame(info.skeleton, poses.row(reference));
-    if (frame) *frame = f;
-    rows = kinematics::canonicalise(info.skeleton, poses, f);
-  }
+  PoseSequence rows = info.config.canonicalise ? kinematics::to_local(info.skeleton, poses, reference, frame) : poses;
   if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
   return rows;
@@ -252,9 +246,7 @@ PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen:
 PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame) {
   if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
-  if (!info.config.canonicalise) return rows;
-  if (info.config.local_motion) return kinematics::from_local(info.skeleton, rows, frame);
-  return kinematics::decanonicalise(info.skeleton, rows, frame);
+  return info.config.canonicalise ? kinematics::from_local(info.skeleton, rows, frame) : rows;
 }
 
 PoseSequence MotionModel::Impl::model_rows(const PoseSequence& poses, Eigen::Index reference,
@@ -366,7 +358,7 @@ PoseSequence MotionModel::generate(const PoseSequence& initial, const PoseSequen
 PolicyState MotionModel::new_state() const {
   PolicyState s;
   s.data().recent.resize(0, impl_->info.pose_dim());
-  if (impl_->info.incremental()) s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
+  s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
   return s;
 }
 
@@ -379,7 +371,7 @@ void MotionModel::observe(PolicyState& state, const Eigen::Ref<const Eigen::Vect
   auto& d = state.data();
   if (d.recent.cols() != info.pose_dim()) d = new_state().data();
   const Eigen::Index n = d.recent.rows();
-  if (info.incremental()) {
+  {
     // Features of this frame after the previous one, both relative to the previous frame
     // (they are frame-invariant, so any reference gives the same values).
     torch::NoGradGuard no_grad;
@@ -405,7 +397,7 @@ PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorX
   const auto& info = impl_->info;
   const auto& d = state.data();
   if (d.count < 1) throw std::invalid_argument("rollout: the state has observed no frame");
-  if (!info.incremental() || !d.h.defined()) return rollout(d.recent, b, frames);
+  if (!d.h.defined()) return rollout(d.recent, b, frames);
   if (b.size() != info.config.latent) throw std::invalid_argument("rollout: b has the wrong size");
   const Eigen::Index T = d.recent.rows(), k = std::min<Eigen::Index>(T, 2);
   kinematics::CanonicalFrame frame;

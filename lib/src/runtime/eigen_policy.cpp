@@ -62,15 +62,10 @@ class EigenState final : public PredictorState {
   long frames_observed() const override { return count; }
   PoseSequence recent;  // last `history` frames, world frame
   long count = 0;
-  // Non-canonicalising models: the encoder state, and the input features of observed frames
-  // not yet stepped into it (stepped for all subjects at once at the next rollout).
+  // The encoder state, and the input features of observed frames not yet stepped into it
+  // (stepped for all subjects at once at the next rollout).
   mutable VecF h;
   mutable std::vector<VecF> pending;
-  // Canonicalising models: W_ih times the frame-invariant features (every dimension but the
-  // translation joint's position and rotation) of each frame in `recent`, computed once per
-  // frame: 3H x 2 history, pose part in slot g % history, velocity part in history + slot.
-  mutable MatF projection;
-  mutable long projected = 0;  // frames (by count) whose projection is computed
 };
 
 class EigenPredictor final : public Predictor {
@@ -92,33 +87,13 @@ class EigenPredictor final : public Predictor {
     std_ = n.std;
     vstd_ = n.velocity_std;
     mask_ = VecF::Ones(D_);
-    if (info_.config.canonicalise && info_.config.local_motion) {
+    if (info_.config.canonicalise) {
       const auto t = kinematics::trajectory_dims(info_.skeleton);
       auto index = [&](int k) { return static_cast<int>(std::find(dims_.begin(), dims_.end(), k) - dims_.begin()); };
       tf_ = index(t.forward);
       ts_ = index(t.side);
       th_ = index(t.heading);
       mask_[tf_] = mask_[ts_] = mask_[th_] = 0.0f;
-    }
-    // Canonicalisation moves the translation joint's position and rotation only.
-    const int tj = info_.skeleton.translation_joint;
-    for (int d = 0; d < D_; ++d) {
-      const int k = dims_[d];
-      const bool moves = k < 3 || (k >= kinematics::rotation_index(tj) && k < kinematics::rotation_index(tj) + 3);
-      (moves ? variant_ : invariant_).push_back(d);
-    }
-    const int V = static_cast<int>(variant_.size()), I = static_cast<int>(invariant_.size());
-    const int G = static_cast<int>(encoder_.w_ih.rows());
-    w_var_.resize(G, 2 * V);
-    w_inv_pose_.resize(G, I);
-    w_inv_vel_.resize(G, I);
-    for (int j = 0; j < V; ++j) {
-      w_var_.col(j) = encoder_.w_ih.col(variant_[j]);
-      w_var_.col(V + j) = encoder_.w_ih.col(D_ + variant_[j]);
-    }
-    for (int j = 0; j < I; ++j) {
-      w_inv_pose_.col(j) = encoder_.w_ih.col(invariant_[j]);
-      w_inv_vel_.col(j) = encoder_.w_ih.col(D_ + invariant_[j]);
     }
   }
 
@@ -145,7 +120,7 @@ class EigenPredictor final : public Predictor {
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
     s->recent.resize(0, info_.pose_dim());
-    if (info_.incremental()) s->h = VecF::Zero(info_.config.hidden);
+    s->h = VecF::Zero(info_.config.hidden);
     return s;
   }
 
@@ -156,7 +131,7 @@ class EigenPredictor final : public Predictor {
                                   std::to_string(info_.pose_dim()));
     if (!pose.allFinite()) throw std::invalid_argument("observe: pose is not finite");
     const Eigen::Index n = s.recent.rows();
-    if (info_.incremental()) {
+    {
       // This frame after the previous one, both relative to the previous (frame-invariant).
       PoseSequence pair(n > 0 ? 2 : 1, info_.pose_dim());
       if (n > 0) pair.row(0) = s.recent.row(n - 1);
@@ -285,66 +260,26 @@ class EigenPredictor final : public Predictor {
     }
   }
 
-  /// Computes the invariant projections of the frames of `recent` not projected yet.
-  void project_frames(const std::vector<const EigenState*>& states) const {
-    const int hist = info_.config.history, G = static_cast<int>(encoder_.w_ih.rows());
-    const int I = static_cast<int>(invariant_.size());
-    std::vector<std::pair<const EigenState*, long>> todo;  // (state, global frame number)
-    for (const auto* s : states) {
-      const long first = s->count - s->recent.rows();
-      for (long g = std::max(s->projected, first); g < s->count; ++g) todo.emplace_back(s, g);
-    }
-    if (todo.empty()) return;
-    const int n = static_cast<int>(todo.size());
-    MatF xp(I, n), xv(I, n);
-    for (int c = 0; c < n; ++c) {
-      const auto* s = todo[c].first;
-      const long g = todo[c].second, first = s->count - s->recent.rows();
-      const Eigen::Index r = g - first;
-      for (int j = 0; j < I; ++j) {
-        const int d = invariant_[j];
-        const float p = static_cast<float>(s->recent(r, dims_[d]));
-        xp(j, c) = (p - mean_[d]) / std_[d];
-        xv(j, c) = r > 0 ? (p - static_cast<float>(s->recent(r - 1, dims_[d]))) / vstd_[d] : 0.0f;
-      }
-    }
-    const MatF pp = w_inv_pose_ * xp, pv = w_inv_vel_ * xv;
-    for (int c = 0; c < n; ++c) {
-      const auto* s = todo[c].first;
-      if (s->projection.cols() != 2 * hist) s->projection = MatF::Zero(G, 2 * hist);
-      const long slot = todo[c].second % hist;
-      s->projection.col(slot) = pp.col(c);
-      s->projection.col(hist + slot) = pv.col(c);
-    }
-    for (const auto* s : states) s->projected = s->count;
-  }
-
   void run_chunk(const std::vector<const PredictorState*>& states, const std::vector<const Eigen::VectorXf*>& styles,
                  int frames, std::vector<PoseSequence>& out, std::size_t lo, std::size_t hi) const {
     const int B = static_cast<int>(hi - lo);
     if (B <= 0) return;
     const auto& cfg = info_.config;
     const int H = cfg.hidden, Z = cfg.latent, m = cfg.window;
-    // Old canonicalising models (no local motion) re-encode their history every window.
-    const bool canonical = !info_.incremental();
     {
       std::vector<const EigenState*> batch;
       for (std::size_t i = lo; i < hi; ++i) batch.push_back(static_cast<const EigenState*>(states[i]));
-      if (canonical) project_frames(batch);
-      else flush_pending(batch);
+      flush_pending(batch);
     }
-    // Per subject: history (in the model's rows, relative to the last frame), its frame.
+    // Per subject: the last two frames in the model's rows (relative to the last), its frame.
     std::vector<PoseSequence> hist(B);
     std::vector<kinematics::CanonicalFrame> frame(B);
     std::vector<MatF> M(B);  // D x T
-    int T_max = 0;
     for (int i = 0; i < B; ++i) {
       const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-      // Only the re-encoding path needs every frame; otherwise the last two.
-      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), canonical ? cfg.history : 2);
+      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), 2);
       hist[i] = model_rows(s.recent.bottomRows(T), T - 1, &frame[i]);
       M[i] = modelled_rows(hist[i]);
-      T_max = std::max<int>(T_max, static_cast<int>(T));
     }
     MatF h(H, B), gi, gh, x(2 * D_ + Z, B);
     MatF pose(D_, B), velocity(D_, B);
@@ -355,41 +290,7 @@ class EigenPredictor final : public Predictor {
       velocity.col(i) = T > 1 ? local_delta(Mi.col(T - 2), Mi.col(T - 1)) : VecF::Zero(D_);
       x.col(i).tail(Z) = *styles[lo + i];
     }
-    if (canonical) {
-      // Encoder from zero over each subject's history, aligned at the end; a shorter history
-      // starts later (its state stays zero until its first frame).
-      h.setZero();
-      const int V = static_cast<int>(variant_.size()), hist = cfg.history;
-      MatF xvar(2 * V, B);
-      for (int t = 0; t < T_max; ++t) {
-        for (int i = 0; i < B; ++i) {
-          const int T = static_cast<int>(M[i].cols()), k = t - (T_max - T);
-          if (k < 0) {
-            xvar.col(i).setZero();
-            continue;
-          }
-          for (int j = 0; j < V; ++j) {
-            const int d = variant_[j];
-            xvar(j, i) = (M[i](d, k) - mean_[d]) / std_[d];
-            xvar(V + j, i) = k > 0 ? (M[i](d, k) - M[i](d, k - 1)) / vstd_[d] : 0.0f;
-          }
-        }
-        gi.noalias() = w_var_ * xvar;
-        for (int i = 0; i < B; ++i) {
-          const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-          const int T = static_cast<int>(M[i].cols()), k = t - (T_max - T);
-          if (k < 0) continue;
-          const long slot = (s.count - T + k) % hist;
-          gi.col(i) += s.projection.col(slot) + encoder_.b_ih;
-          if (k > 0) gi.col(i) += s.projection.col(hist + slot);
-        }
-        encoder_.gates(gi, h, gh);
-        for (int i = 0; i < B; ++i)
-          if (t < T_max - static_cast<int>(M[i].cols())) h.col(i).setZero();
-      }
-    } else {
-      for (int i = 0; i < B; ++i) h.col(i) = static_cast<const EigenState&>(*states[lo + i]).h;
-    }
+    for (int i = 0; i < B; ++i) h.col(i) = static_cast<const EigenState&>(*states[lo + i]).h;
     std::vector<MatF> generated;  // frames of D x B
     generated.reserve(frames);
     MatF hd, head_out(D_, B), xe(2 * D_, B);
@@ -444,8 +345,6 @@ class EigenPredictor final : public Predictor {
   VecF mean_, std_, vstd_;
   VecF mask_;                        // 0 at the trajectory dims of local-motion models
   int tf_ = -1, ts_ = -1, th_ = -1;  // their modelled indices (forward, side, heading)
-  std::vector<int> variant_, invariant_;  // modelled dims moved / not moved by canonicalisation
-  MatF w_var_, w_inv_pose_, w_inv_vel_;   // columns of the encoder's W_ih for them
 };
 
 }  // namespace

@@ -133,7 +133,9 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "model", "canonicalise", m.canonicalise);
   r.get(root, "model", "drop_global", m.drop_global);
   r.get(root, "model", "local_motion", m.local_motion);
-  if (m.local_motion && !m.canonicalise) throw InputError(src, "model.local_motion needs model.canonicalise");
+  if (m.local_motion != m.canonicalise)
+    throw InputError(src, "model.local_motion and model.canonicalise go together (a canonicalising model reads the "
+                          "local-motion layout)");
   for (auto [name, v] : {std::pair{"model.hidden", m.hidden}, {"model.behavior_hidden", m.behavior_hidden},
                          {"model.latent", m.latent}, {"model.window", m.window}, {"model.horizon", m.horizon}})
     r.positive(name, v);

@@ -32,7 +32,7 @@ extern "C" void on_sigint(int) { g_interrupted = true; }
 
 model::Normalisation compute_normalisation(const TrainerConfig& cfg, const TrainingData& data) {
   const auto& mc = cfg.model;
-  const bool local = mc.canonicalise && mc.local_motion;
+  const bool local = mc.canonicalise;
   const int P = local ? kinematics::local_dim(data.skeleton.joint_count()) : kinematics::pose_dim(data.skeleton.joint_count());
   const auto traj = kinematics::trajectory_dims(data.skeleton);
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(P), sq = Eigen::VectorXd::Zero(P), vsq = Eigen::VectorXd::Zero(P);

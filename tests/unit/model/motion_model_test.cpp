@@ -65,7 +65,8 @@ ModelInfo small_info(bool canonicalise) {
   info.config.demo_length = 12;
   info.config.demo_min = 6;
   info.config.canonicalise = canonicalise;
-  const int P = info.pose_dim();
+  info.config.local_motion = canonicalise;
+  const int P = info.model_dim();
   for (int i = 0; i < P; ++i) info.normalisation.dims.push_back(i);
   info.normalisation.mean = Eigen::VectorXf::Zero(P);
   info.normalisation.std = Eigen::VectorXf::Constant(P, 0.5f);
@@ -321,6 +322,7 @@ TEST(MotionModel, CanonicalisingModelIsInvariantToWorldPlacement) {
   auto data = synthetic_data();
   auto cfg = tiny_config(dir, 15, 0.5);
   cfg.model.canonicalise = true;
+  cfg.model.local_motion = true;
   train::train(cfg, data, dir / "model");
   const auto m = MotionModel::load(dir / "model");
   const auto& skel = m.info().skeleton;
@@ -364,7 +366,6 @@ MotionModel* LocalMotionModel::model_ = nullptr;
 TEST_F(LocalMotionModel, StoresItsLayoutAndRotationReferences) {
   const auto& info = model_->info();
   EXPECT_TRUE(info.config.local_motion);
-  EXPECT_TRUE(info.incremental());
   EXPECT_EQ(info.model_dim(), kinematics::local_dim(4));
   EXPECT_EQ(info.normalisation.rotation_references.size(), 4u);
   for (const char* column : {"l_style", "l_info"}) {
@@ -401,12 +402,7 @@ TEST_F(LocalMotionModel, MovingAndTurningTheInputMovesAndTurnsThePrediction) {
 }
 
 TEST(MotionModel, UntrainedLocalMotionModelIsZeroVelocity) {
-  ModelInfo info = small_info(true);
-  info.config.local_motion = true;
-  info.normalisation.dims.push_back(info.pose_dim());  // the heading
-  info.normalisation.mean = Eigen::VectorXf::Zero(info.model_dim());
-  info.normalisation.std = Eigen::VectorXf::Constant(info.model_dim(), 0.5f);
-  info.normalisation.velocity_std = Eigen::VectorXf::Constant(info.model_dim(), 0.05f);
+  ModelInfo info = small_info(true);  // dims include the heading
   info.normalisation.rotation_references.assign(4, Eigen::Vector3d(0.3, -2.9, 0.2));  // near pi: the wrap case
   MotionModel sut(info);
   const PoseSequence history = synthetic_take(30, 1.0, 0.4, 0.0);
@@ -418,6 +414,10 @@ TEST(MotionModel, UntrainedLocalMotionModelIsZeroVelocity) {
   info.normalisation.std.conservativeResize(info.pose_dim());
   info.normalisation.velocity_std.conservativeResize(info.pose_dim());
   EXPECT_THROW(MotionModel{info}, std::invalid_argument);
+  // Nor can the first locomotion models' representation (canonicalised, re-encoding) be read.
+  ModelInfo old = small_info(true);
+  old.config.local_motion = false;
+  EXPECT_THROW(MotionModel{old}, std::invalid_argument);
 }
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {

@@ -8,8 +8,9 @@
 // Poses in and out are in the canonical layout (kinematics/pose_vector.hpp) and in the
 // world frame of the input. Internally the model
 //   - canonicalises when ModelConfig::canonicalise is set (Bandai-Namco: root position and
-//     heading relative to the last observed frame, PROTOCOLS.md §2; demonstrations relative
-//     to their own first frame) and maps its output back to the input's frame;
+//     heading relative to the last observed frame, PROTOCOLS.md §2, in the local-motion layout;
+//     demonstrations relative to their own first frame) and maps its output back to the
+//     input's frame;
 //   - models only Normalisation::dims (dimensions with variance in the training data; for
 //     H3.6M also without the global translation and rotation, dims 0-5); every other
 //     dimension is held at its last observed value;
@@ -43,12 +44,13 @@ struct ModelConfig {
   int horizon = 25;           ///< frames the training loss covers (rolled out window after window)
   int demo_length = 50;       ///< L: maximum demonstration frames the behavior encoder reads
   int demo_min = 25;          ///< shortest demonstration used in training
-  bool canonicalise = false;  ///< root position and heading relative to the last observed frame
-  /// With canonicalise: the networks see the local-motion layout (kinematics::to_local): pose
-  /// features without the trajectory, velocities in each frame's own heading frame. Every
-  /// input is then frame-invariant and the policy encoder advances one GRU step per observed
-  /// frame (the node's incremental path); without it a canonicalising model re-encodes its
-  /// whole history for every window (the first Bandai-Namco models).
+  /// Root position and heading relative to the last observed frame, in the local-motion layout
+  /// (kinematics::to_local): pose features without the trajectory, velocities in each frame's
+  /// own heading frame. Every input is then frame-invariant and the policy encoder advances one
+  /// GRU step per observed frame (the node's incremental path). `local_motion` must equal it:
+  /// the first Bandai-Namco models canonicalised without it (re-encoding every window) and are
+  /// no longer read.
+  bool canonicalise = false;
   bool local_motion = false;
   bool drop_global = false;   ///< dims 0-5 (global translation, rotation) held, not modelled
 };
@@ -75,11 +77,7 @@ struct ModelInfo {
 
   int pose_dim() const { return kinematics::pose_dim(skeleton.joint_count()); }
   /// Width of the rows the networks' dims index: pose_dim, or local_dim with local motion.
-  int model_dim() const {
-    return config.canonicalise && config.local_motion ? kinematics::local_dim(skeleton.joint_count()) : pose_dim();
-  }
-  /// Whether the policy encoder advances one frame at a time (see PolicyState).
-  bool incremental() const { return !config.canonicalise || config.local_motion; }
+  int model_dim() const { return config.canonicalise ? kinematics::local_dim(skeleton.joint_count()) : pose_dim(); }
 };
 
 class MotionModel;
@@ -103,8 +101,8 @@ void set_inference_threads(int threads);
 
 /// Per-subject state of the policy for incremental use (the node): the observed frames are
 /// pushed one at a time with MotionModel::observe; MotionModel::rollout then predicts.
-/// Keeps the last ModelConfig::history frames; unless the model canonicalises without local
-/// motion, it also carries the encoder's recurrent state updated by one GRU step per frame.
+/// Keeps the last ModelConfig::history frames and the encoder's recurrent state, updated by
+/// one GRU step per observed frame.
 /// Copyable (a copy is independent); default-constructed states are empty.
 class PolicyState {
  public:
