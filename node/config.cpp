@@ -29,7 +29,8 @@ constexpr const char* kDescription =
 constexpr const char* kFooter =
     "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
     "window, horizon, stride, subjects: [..], style-library, name, subject-timeout, max-bridge,\n"
-    "status-period, backend, threads, log-period, endpoint-file, max-message-bytes, quiet);\n"
+    "status-period, backend, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
+    "pub-hwm, quiet);\n"
     "flags override it.\n"
     "CURVE (docs/security.md): --curve-key NODE.key encrypts both sockets and admits only the publishers\n"
     "whose public keys --allow-publishers lists (--allow-subscribers likewise for the subscribers); every\n"
@@ -106,6 +107,8 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(root, "curve-key", c.curve_key, known);
     read(root, "allow-publishers", c.allow_publishers, known);
     read(root, "allow-subscribers", c.allow_subscribers, known);
+    read(root, "max-subjects", c.max_subjects, known);
+    read(root, "pub-hwm", c.pub_hwm, known);
   } catch (const YAML::Exception& e) {
     throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
   }
@@ -135,8 +138,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   std::string config_file;
   std::vector<std::string> sub;
   std::optional<std::string> pub, endpoint_file, model, name, style_library, backend;
-  std::optional<int> window, horizon, stride, max_bridge, threads;
-  std::optional<std::size_t> max_bytes;
+  std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm;
+  std::optional<std::size_t> max_bytes, max_subjects;
   std::optional<double> timeout, status_period, log_period;
   std::vector<std::string> subjects;
   bool quiet = false;
@@ -172,6 +175,14 @@ ParsedArgs parse_args(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
       ->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 30));
+  app.add_option("--max-subjects", max_subjects,
+                 "Subjects tracked at once; messages naming one more are counted as subject_limit on the "
+                 "status and not kept, until a subject times out (default 1024)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20));
+  app.add_option("--pub-hwm", pub_hwm,
+                 "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
+                 "the memory it costs (default 1000)")
+      ->check(CLI::Range(1, 1000000));
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
   std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
   const std::string security = "CURVE security (docs/security.md)";
@@ -216,6 +227,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (!subjects.empty()) c.subjects = subjects;
   if (quiet) c.quiet = true;
   if (max_bytes) c.max_message_bytes = *max_bytes;
+  if (max_subjects) c.max_subjects = *max_subjects;
+  if (pub_hwm) c.pub_hwm = *pub_hwm;
   if (curve_key) c.curve_key = *curve_key;
   if (allow_publishers) c.allow_publishers = *allow_publishers;
   if (allow_subscribers) c.allow_subscribers = *allow_subscribers;
@@ -228,6 +241,12 @@ ParsedArgs parse_args(int argc, char** argv) {
                                    "without an allow-list would accept any publisher");
   if (c.backend != "eigen" && c.backend != "torch") throw InputError(config_file, "backend must be eigen or torch");
   if (c.sub.empty()) throw InputError(config_file.empty() ? "--sub" : config_file, "no endpoint to subscribe to");
+  if (c.max_subjects < 1 || c.max_subjects > (std::size_t{1} << 20))
+    throw InputError(config_file.empty() ? "--max-subjects" : config_file,
+                     "max-subjects " + std::to_string(c.max_subjects) + ": must be in [1, 1048576]");
+  if (c.pub_hwm < 1 || c.pub_hwm > 1000000)
+    throw InputError(config_file.empty() ? "--pub-hwm" : config_file,
+                     "pub-hwm " + std::to_string(c.pub_hwm) + ": must be in [1, 1000000]");
   out.config = c;
   return out;
 }

@@ -33,6 +33,11 @@ struct NodeConfig {
   std::string allow_publishers;
   /// Public keys of the subscribers served; empty: any CURVE client that has the node's public key.
   std::string allow_subscribers;
+  /// Subjects tracked at once; messages naming one more are counted SUBJECT_LIMIT, not kept.
+  std::size_t max_subjects = 1024;
+  /// ZMQ_SNDHWM of --pub: windows queued per subscriber before a slow one loses them, which
+  /// bounds the memory a stalled subscriber costs (about pub_hwm times a window's size).
+  int pub_hwm = 1000;
 };
 
 /// Parses argv; returns the config, or an exit code (0 for --help, 2 for bad usage) after

@@ -117,6 +117,7 @@ int main(int argc, char** argv) {
   topt.stride = cfg.stride;
   topt.max_bridge_frames = cfg.max_bridge_frames;
   topt.subject_timeout = std::chrono::milliseconds(static_cast<long>(cfg.subject_timeout_s * 1000));
+  topt.max_subjects = cfg.max_subjects;
   runtime::SubjectTracker tracker(*predictor, topt, &library);
   runtime::RateLimitedLog log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000)));
 
@@ -145,7 +146,11 @@ int main(int argc, char** argv) {
         sub.subscribe(transport::style_topic(s));
       }
     }
-    transport::Publisher pub(context, cfg.name, sopt);
+    // A slow or stalled subscriber of the predictions costs at most pub_hwm queued messages;
+    // past it ZeroMQ drops for that subscriber alone, and the node never blocks.
+    transport::SocketOptions pub_options = sopt;
+    pub_options.send_high_water_mark = cfg.pub_hwm;
+    transport::Publisher pub(context, cfg.name, pub_options);
     const std::string endpoint = pub.bind(cfg.pub);
     if (!cfg.endpoint_file.empty()) write_endpoint_file(cfg.endpoint_file, endpoint);
     const std::string status_topic = transport::status_topic(cfg.name);

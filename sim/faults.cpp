@@ -43,6 +43,7 @@ void FaultOptions::validate() const {
   check_probability(nan_p, "--nan");
   check_probability(truncate_p, "--truncate");
   check_probability(garbage_p, "--garbage");
+  if (nan_burst < 1) throw std::invalid_argument("--nan-burst " + std::to_string(nan_burst) + ": must be >= 1");
   check_size(jitter_ms, "--jitter-ms");
   check_size(pause_every_s, "--pause-every");
   check_size(pause_for_s, "--pause-for");
@@ -151,7 +152,14 @@ void FaultyPoseOutbox::enqueue(Pending pending, SteadyClock::time_point send_at)
 void FaultyPoseOutbox::submit(const std::string& topic, msgs::PoseFrame frame, SteadyClock::time_point deadline) {
   // Every decision draws first, whatever the others decide (see engines_).
   const bool drop = chance(Fault::kDrop, options_.drop_p);
-  const bool nan = chance(Fault::kNan, options_.nan_p);
+  const bool nan_strike = chance(Fault::kNan, options_.nan_p);
+  // A burst goes on whatever this frame's draw says; a strike during a burst does not extend it.
+  NanBurst& burst = nan_bursts_[topic];
+  const bool nan = nan_strike || burst.left > 0;
+  if (burst.left > 0)
+    --burst.left;
+  else if (nan_strike)
+    burst.left = options_.nan_burst - 1;
   const bool truncate = chance(Fault::kTruncate, options_.truncate_p);
   const bool garbage = chance(Fault::kGarbage, options_.garbage_p);
   const bool duplicate = chance(Fault::kDuplicate, options_.duplicate_p);
@@ -170,7 +178,10 @@ void FaultyPoseOutbox::submit(const std::string& topic, msgs::PoseFrame frame, S
     // One value, anywhere in the pose: the receiver must check all of them.
     auto& nan_engine = engines_[static_cast<std::size_t>(Fault::kNan)];
     const int slots = 3 + frame.rotations_wxyz_size();
-    const int slot = std::uniform_int_distribution<int>(0, slots - 1)(nan_engine);
+    // Drawn on strikes only, so the NaN engine is drawn exactly as without bursts.
+    const int slot = nan_strike ? std::uniform_int_distribution<int>(0, slots - 1)(nan_engine)
+                                : std::min(burst.slot, slots - 1);
+    burst.slot = slot;
     const double q_nan = std::numeric_limits<double>::quiet_NaN();
     std::string field;
     if (slot < 3) {

@@ -9,7 +9,9 @@
 //   reorder    sent after its successor: a sequence one lower than the previous one
 //   jitter     sent late by up to jitter_ms: publish_time - capture_time grows (never reorders:
 //              a subject's messages keep their order)
-//   nan        a NaN in the frame: decode fails with DecodeError::kNonFinite
+//   nan        a NaN in the frame: decode fails with DecodeError::kNonFinite; with nan_burst N
+//              each strike spoils the same value in the subject's next N frames (a sensor
+//              glitch, not one bad sample), each counted as one nan
 //   truncate   the payload cut short: decode fails (kUnparsable, or kSizeMismatch/kMissingField
 //              when the cut falls between fields)
 //   garbage    the payload replaced by random bytes: decode fails with kUnparsable
@@ -42,6 +44,8 @@ struct FaultOptions {
   double nan_p = 0.0;
   double truncate_p = 0.0;
   double garbage_p = 0.0;
+  /// Consecutive frames of a subject a NaN strike spoils (>= 1); drops still win on them.
+  int nan_burst = 1;
   /// Each frame is delayed by a uniform random 0..jitter_ms.
   double jitter_ms = 0.0;
   /// The rig freezes for pause_for_s every pause_every_s (0: never).
@@ -177,6 +181,11 @@ class FaultyPoseOutbox {
   std::multimap<SteadyClock::time_point, Pending> queue_;  // equal times keep insertion order
   std::map<std::string, SteadyClock::time_point> last_send_at_;
   std::map<std::string, std::pair<Pending, SteadyClock::time_point>> held_;  // reorder: frame and deadline
+  struct NanBurst {
+    int left = 0;   ///< frames of the topic still to spoil
+    int slot = 0;   ///< the value they spoil: the strike's (a stuck sensor value)
+  };
+  std::map<std::string, NanBurst> nan_bursts_;
   FaultCounts counts_;
   std::vector<FaultRecord> records_;
   std::uint64_t messages_out_ = 0;

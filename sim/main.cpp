@@ -51,7 +51,8 @@ constexpr const char* kFooter =
     "  --duplicate   frame sent twice: the same sequence again\n"
     "  --reorder     frame sent after the next one: sequence goes back by one\n"
     "  --jitter-ms   every frame delayed by 0..MS ms (publish_time - capture_time); order kept\n"
-    "  --nan         a NaN in the frame: receivers reject it as non_finite\n"
+    "  --nan         a NaN in the frame: receivers reject it as non_finite; --nan-burst N: the\n"
+    "                subject's next N frames from the strike on (each one counted)\n"
     "  --truncate    payload cut short: receivers reject it (unparsable/size_mismatch)\n"
     "  --garbage     payload replaced by random bytes: receivers reject it as unparsable\n"
     "  --pause-every S --pause-for F   every S s the rig freezes F s; it resumes at the\n"
@@ -142,6 +143,8 @@ int main(int argc, char** argv) {
   app.add_option("--jitter-ms", f.jitter_ms, "Delay every frame by a random 0..MS ms")
       ->type_name("MS")->check(CLI::NonNegativeNumber)->group(faults);
   app.add_option("--nan", f.nan_p, "Probability of a NaN in a frame")->type_name("P")->check(probability)->group(faults);
+  app.add_option("--nan-burst", f.nan_burst, "Frames a NaN strike spoils in a row")
+      ->type_name("N")->check(CLI::Range(1, 1000))->capture_default_str()->group(faults);
   app.add_option("--truncate", f.truncate_p, "Probability of a truncated payload")
       ->type_name("P")->check(probability)->group(faults);
   app.add_option("--garbage", f.garbage_p, "Probability of a payload of random bytes")

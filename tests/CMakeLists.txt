@@ -131,6 +131,22 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
   gtest_discover_tests(test_replay_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
 endif()
 
+# Reliability: every fault kind of the simulator at up to 10 % at once, a flood of subject ids,
+# stalled and slow subscribers (tests/integration/faults); the soak's 60 s smoke run is in
+# bench/CMakeLists.txt (label soak).
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  add_executable(test_faults_integration integration/faults/faults_integration_test.cpp)
+  target_link_libraries(test_faults_integration PRIVATE stylecast_transport stylecast_motion
+                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_include_directories(test_faults_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(test_faults_integration PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(test_faults_integration stylecast-node stylecast-sim)
+  gtest_discover_tests(test_faults_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
+endif()
+
 # CURVE access control: stylecast keygen, a node with allow-lists, a listed and an unlisted
 # stylecast-sim, subscribers with and without keys (docs/security.md).
 if(TARGET stylecast-node AND TARGET stylecast-sim)

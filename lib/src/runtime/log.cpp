@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <ctime>
+#include <iterator>
 
 namespace stylecast::runtime {
 
@@ -18,9 +19,24 @@ void log_line(LogLevel level, const std::string& message) {
   std::fflush(stderr);
 }
 
+RateLimitedLog::Entry& RateLimitedLog::entry(const std::string& subject, const std::string& key,
+                                             Clock::time_point now) {
+  auto it = entries_.find({subject, key});
+  if (it != entries_.end()) return it->second;
+  if (entries_.size() >= max_keys_ && now - last_sweep_ >= period_) {
+    // An entry idle for a period limits nothing: forget it (and its suppressed count).
+    last_sweep_ = now;
+    for (auto e = entries_.begin(); e != entries_.end();)
+      e = now - e->second.last >= period_ ? entries_.erase(e) : std::next(e);
+  }
+  // Still full: every new key shares one entry, so a flood of keys logs one line a period.
+  if (entries_.size() >= max_keys_) return entries_[{"", "(too many kinds of message)"}];
+  return entries_[{subject, key}];
+}
+
 bool RateLimitedLog::log(LogLevel level, const std::string& subject, const std::string& key,
                          const std::string& message, Clock::time_point now) {
-  Entry& e = entries_[{subject, key}];
+  Entry& e = entry(subject, key, now);
   if (e.logged && now - e.last < period_) {
     ++e.suppressed;
     return false;

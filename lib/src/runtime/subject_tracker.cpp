@@ -115,18 +115,64 @@ SubjectTracker::SubjectTracker(const Predictor& predictor, TrackerOptions option
   keep_frames_ = static_cast<std::size_t>(std::max(predictor_.history(), predictor_.demo_length()));
   if (options_.max_bridge_frames < 0) throw std::invalid_argument("max_bridge_frames must be >= 0");
   if (options_.history_style_refresh < 1) throw std::invalid_argument("history_style_refresh must be >= 1");
+  if (options_.max_subjects < 1) throw std::invalid_argument("max_subjects must be >= 1");
 }
 
-SubjectState& SubjectTracker::subject(const std::string& id, Clock::time_point now) {
+SubjectState* SubjectTracker::subject(const std::string& id, Clock::time_point now, const std::string& what) {
   auto it = subjects_.find(id);
-  if (it != subjects_.end()) return it->second;
+  if (it != subjects_.end()) return &it->second;
+  if (subjects_.size() >= options_.max_subjects) {
+    // One counter and one log key for every refused id: nothing here grows with the flood.
+    ReasonCount& c = unattributed_[msgs::REJECT_REASON_SUBJECT_LIMIT];
+    ++c.count;
+    c.last_message = what + ": subject " + id + " refused, already tracking " +
+                     std::to_string(subjects_.size()) + " subjects (the limit)";
+    notices_.push_back(Notice{Notice::Level::kWarning, "", "subject_limit",
+                              "rejected (subject_limit): " + c.last_message + "; " + std::to_string(c.count) +
+                                  " message(s) refused so far"});
+    return nullptr;
+  }
   SubjectState& s = subjects_[id];
   s.id = id;
   s.last_activity = now;
   s.policy = predictor_.new_state();
   s.style_phase = fnv1a64(id) % static_cast<std::uint64_t>(options_.history_style_refresh);
   notice(s, "subject_new", "new subject " + id);
-  return s;
+  return &s;
+}
+
+std::uint64_t SubjectTracker::subjects_refused() const {
+  auto it = unattributed_.find(msgs::REJECT_REASON_SUBJECT_LIMIT);
+  return it == unattributed_.end() ? 0 : it->second.count;
+}
+
+bool SubjectTracker::hold_pose(SubjectState& s, const msgs::PoseFrame& msg) {
+  const std::size_t size = msg.ByteSizeLong();
+  if (pending_bytes_ + size > options_.max_pending_bytes) return false;
+  s.pending_poses.push_back(msg);
+  s.pending_bytes += size;
+  pending_bytes_ += size;
+  return true;
+}
+
+bool SubjectTracker::hold_demo(SubjectState& s, const msgs::StyleDemo& msg) {
+  const std::size_t old_size = s.pending_demo ? s.pending_demo->ByteSizeLong() : 0;
+  const std::size_t size = msg.ByteSizeLong();
+  if (pending_bytes_ - old_size + size > options_.max_pending_bytes) return false;
+  s.pending_demo = msg;
+  s.pending_bytes = s.pending_bytes - old_size + size;
+  pending_bytes_ = pending_bytes_ - old_size + size;
+  return true;
+}
+
+std::deque<msgs::PoseFrame> SubjectTracker::take_pending_poses(SubjectState& s) {
+  std::deque<msgs::PoseFrame> out;
+  out.swap(s.pending_poses);
+  std::size_t size = 0;
+  for (const auto& p : out) size += p.ByteSizeLong();
+  s.pending_bytes -= size;
+  pending_bytes_ -= size;
+  return out;
 }
 
 const SubjectState* SubjectTracker::find(const std::string& subject) const {
@@ -178,7 +224,7 @@ void SubjectTracker::on_decode_failure(const transport::DecodeFailure& failure, 
   const msgs::RejectReason reason = transport::to_reject_reason(failure.error);
   const auto topic = transport::parse_topic(failure.topic);
   if (topic && transport::is_subject_topic(topic->kind)) {
-    reject(subject(topic->name, now), reason, failure.message);
+    if (SubjectState* s = subject(topic->name, now, failure.topic)) reject(*s, reason, failure.message);
     return;
   }
   ReasonCount& c = unattributed_[reason];
@@ -188,7 +234,9 @@ void SubjectTracker::on_decode_failure(const transport::DecodeFailure& failure, 
 }
 
 void SubjectTracker::on_skeleton(const msgs::Skeleton& msg, Clock::time_point now) {
-  SubjectState& s = subject(msg.header().subject_id(), now);
+  SubjectState* found = subject(msg.header().subject_id(), now, "skeleton/" + msg.header().subject_id());
+  if (!found) return;
+  SubjectState& s = *found;
   if (!s.seen_pose) s.last_activity = now;
   const std::string key = request_key(msg.header());
   if (s.skeleton && msg.header().publisher_id() == s.skeleton_publisher &&
@@ -214,9 +262,7 @@ void SubjectTracker::on_skeleton(const msgs::Skeleton& msg, Clock::time_point no
     s.rejected_skeleton_id = msg.stable_id();
     s.rejected_skeleton_key = key;
     reject(s, msgs::REJECT_REASON_SKELETON_MISMATCH, problem);
-    std::deque<msgs::PoseFrame> pending;
-    pending.swap(s.pending_poses);
-    for (const auto& p : pending) on_pose(p, now);
+    for (const auto& p : take_pending_poses(s)) on_pose(p, now);
     return;
   }
   const bool changed = !s.skeleton || s.layout.skeleton_id != msg.stable_id();
@@ -231,28 +277,38 @@ void SubjectTracker::on_skeleton(const msgs::Skeleton& msg, Clock::time_point no
     notice(s, "skeleton", "skeleton " + hex_id(s.layout.skeleton_id) + " accepted (" +
                               std::to_string(s.layout.joint_count) + " joints)");
   }
-  if (!s.pending_poses.empty()) {
-    std::deque<msgs::PoseFrame> pending;
-    pending.swap(s.pending_poses);
-    for (const auto& p : pending) on_pose(p, now);
-  }
+  if (!s.pending_poses.empty())
+    for (const auto& p : take_pending_poses(s)) on_pose(p, now);
   if (s.pending_demo) {
     msgs::StyleDemo pending = std::move(*s.pending_demo);
     s.pending_demo.reset();
+    const std::size_t size = pending.ByteSizeLong();
+    s.pending_bytes -= size;
+    pending_bytes_ -= size;
     apply_style(s, pending);
   }
 }
 
 void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) {
-  SubjectState& s = subject(msg.header().subject_id(), now);
+  SubjectState* found = subject(msg.header().subject_id(), now, "pose/" + msg.header().subject_id());
+  if (!found) return;
+  SubjectState& s = *found;
   s.last_activity = now;
   s.seen_pose = true;
   const std::string where = "pose/" + s.id + " frame " + std::to_string(msg.frame_index());
   if (!s.skeleton && s.rejected_skeleton_id == 0) {  // the first skeleton is on its way
-    s.pending_poses.push_back(msg);
+    if (!hold_pose(s, msg)) {
+      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
+             where + ": skeleton " + hex_id(msg.skeleton_id()) + " unknown, and the " +
+                 std::to_string(pending_bytes_) + " bytes held for skeletons are the node's limit");
+      return;
+    }
     if (s.pending_poses.size() <= options_.pending_frames) return;
     const msgs::PoseFrame oldest = std::move(s.pending_poses.front());
     s.pending_poses.pop_front();
+    const std::size_t size = oldest.ByteSizeLong();
+    s.pending_bytes -= size;
+    pending_bytes_ -= size;
     reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
            "pose/" + s.id + " frame " + std::to_string(oldest.frame_index()) + ": skeleton " +
                hex_id(oldest.skeleton_id()) + " unknown (no skeleton/" + s.id + " accepted yet)");
@@ -329,12 +385,17 @@ void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
 }
 
 void SubjectTracker::on_style(const msgs::StyleDemo& msg, Clock::time_point now) {
-  SubjectState& s = subject(msg.header().subject_id(), now);
+  SubjectState* found = subject(msg.header().subject_id(), now, "style/" + msg.header().subject_id());
+  if (!found) return;
+  SubjectState& s = *found;
   if (!s.seen_pose) s.last_activity = now;
   const std::string key = request_key(msg.header());
   if (key == s.style_request_key) return;  // latched re-send of the request acted on
   if (msg.has_demonstration() && !s.skeleton) {
-    s.pending_demo = msg;
+    if (!hold_demo(s, msg))
+      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
+             "style/" + s.id + " (" + key + "): demonstration before the subject's skeleton, and the " +
+                 std::to_string(pending_bytes_) + " bytes held for skeletons are the node's limit");
     return;
   }
   apply_style(s, msg);
@@ -486,6 +547,7 @@ std::vector<std::string> SubjectTracker::expire(Clock::time_point now) {
              "subject " + it->first + " dropped: silent for more than " +
                  std::to_string(options_.subject_timeout.count()) + " ms",
              Notice::Level::kWarning);
+      pending_bytes_ -= it->second.pending_bytes;
       dropped_.push_back(it->second.to_msg(now));
       while (dropped_.size() > options_.dropped_kept) dropped_.pop_front();
       ++subjects_dropped_;
@@ -503,6 +565,7 @@ msgs::NodeStatus SubjectTracker::status(Clock::time_point now) const {
   fill_reasons(unattributed_, st.mutable_unattributed_rejected());
   for (const auto& d : dropped_) *st.add_dropped_subjects() = d;
   st.set_subjects_dropped(subjects_dropped_);
+  st.set_max_subjects(static_cast<std::uint32_t>(std::min<std::size_t>(options_.max_subjects, UINT32_MAX)));
   st.set_model_id(predictor_.model_id());
   *st.mutable_compute_latency() = all_latency_.to_msg(now);
   return st;

@@ -611,10 +611,20 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   in.receive_for(500ms);
 
   // SIGKILL the simulator; a new one binds the same endpoint.
+  std::vector<SysClock::time_point> node1_status_times;  // publish times: the node never blocks
+  in.on_message = [&](const tr::Envelope& env, Clock::time_point) {
+    if (const auto* s = std::get_if<msgs::NodeStatus>(&env.message))
+      if (s->header().publisher_id() == "node1") node1_status_times.push_back(tr::to_system_time(s->header().publish_time()));
+  };
   procs["sim1"].send_signal(SIGKILL);
   ASSERT_TRUE(procs["sim1"].wait_for_exit(5s).has_value());
   const SysClock::time_point killed = SysClock::now();
-  in.receive_for(300ms);
+  in.receive_for(600ms);
+  // Without a publisher the node keeps its status going (every 0.25 s).
+  EXPECT_GE(std::count_if(node1_status_times.begin(), node1_status_times.end(),
+                          [&](SysClock::time_point t) { return t > killed; }),
+            2);
+  in.on_message = nullptr;
   const std::string sim2_ep = procs.start_sim("sim2", sim_args, sim_ep);
   ASSERT_EQ(sim2_ep, sim_ep);
   // The new stream's start: capture_time of frame n minus n frame times (its frame 0's deadline).
@@ -656,8 +666,23 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   EXPECT_GE(in.got.poses["walker"].size(), poses_at_kill + 10) << "the simulator stopped publishing";
   const SysClock::time_point node_killed = SysClock::now();
   const std::string node2_ep = procs.start_node("node2", sim_ep, kLocomotion, {"--stride", "10"});
+  // Bound and serving from here (the model is loaded before the endpoint file is written).
+  const SysClock::time_point node2_ready = SysClock::now();
   in.connect(node2_ep);
   ASSERT_TRUE(in.receive_until([&] { return windows_from("node2", node_killed) >= 3; }, 10s)) << procs.log("node2");
+  // Recovery: node2's first window within 1 s of its start-up (the skeleton's latch period and
+  // one stride of frames), by publish_time; a first window this listener missed only makes
+  // the recovery look slower.
+  std::optional<SysClock::time_point> node2_first;
+  for (const auto& w : in.got.windows["walker"])
+    if (w.msg.header().publisher_id() == "node2") {
+      const auto t = tr::to_system_time(w.msg.header().publish_time());
+      if (!node2_first || t < *node2_first) node2_first = t;
+    }
+  ASSERT_TRUE(node2_first);
+  const double node_recovery_ms = std::chrono::duration<double, std::milli>(*node2_first - node2_ready).count();
+  std::printf("replacement node's first window %.0f ms after it was up\n", node_recovery_ms);
+  EXPECT_LT(node_recovery_ms, 1000.0);
   EXPECT_FALSE(procs["sim2"].wait_for_exit(0ms).has_value());
   EXPECT_TRUE(in.got.rejected.empty()) << in.got.rejected.front();
 }

@@ -236,6 +236,44 @@ TEST(FaultyPoseOutbox, SameSeedSameFaultsAndOneFaultDoesNotMoveAnother) {
   EXPECT_NE(drops(other_seed), reference);
 }
 
+TEST(FaultyPoseOutbox, NanBurstSpoilsTheNextFramesAndCountsEachOne) {
+  FaultOptions options;
+  options.nan_p = 0.02;
+  options.nan_burst = 4;
+  FaultyPoseOutbox sut(options);
+  const auto out = run(sut, 3000);
+  const std::set<std::uint64_t> spoilt = sequences(sut.take_records(), Fault::kNan);
+  std::set<std::uint64_t> non_finite;
+  for (const auto& message : out)
+    if (auto d = transport::decode(message); !d && d.error().error == DecodeError::kNonFinite) {
+      auto parsed = std::make_unique<msgs::PoseFrame>();
+      ASSERT_TRUE(parsed->ParseFromString(message[2]));
+      non_finite.insert(parsed->header().sequence());
+    }
+  EXPECT_EQ(non_finite, spoilt);
+  EXPECT_EQ(sut.counts()[Fault::kNan], spoilt.size());
+  // Runs of at least 4 (two strikes may touch); a run of exactly 4 must exist at this rate.
+  int runs = 0, of_four = 0;
+  for (auto it = spoilt.begin(); it != spoilt.end();) {
+    std::uint64_t length = 1;
+    auto next = std::next(it);
+    while (next != spoilt.end() && *next == *it + length) ++length, ++next;
+    EXPECT_GE(length, 4u) << "run from sequence " << *it;
+    ++runs;
+    of_four += length == 4;
+    it = next;
+  }
+  EXPECT_GT(runs, 20);
+  EXPECT_GT(of_four, 10);
+  // The draws that decide a strike are the same as without bursts: strikes start where
+  // single NaNs would have been.
+  FaultOptions single = options;
+  single.nan_burst = 1;
+  FaultyPoseOutbox reference(single);
+  (void)run(reference, 3000);
+  for (const std::uint64_t s : sequences(reference.take_records(), Fault::kNan)) EXPECT_TRUE(spoilt.count(s)) << s;
+}
+
 TEST(FaultyPoseOutbox, CountsFollowTheProbabilities) {
   FaultOptions options;
   options.drop_p = 0.1;

@@ -33,6 +33,11 @@
 //    are counted as skipped.
 //  - Timeout: a subject without a pose frame for subject_timeout (without any message, if it
 //    never sent a pose) is dropped by expire(), its final counters kept for the status.
+//  - Limits (subject ids and payloads are chosen by whoever publishes): at most max_subjects
+//    subjects at once; a message naming one more is not examined, counted SUBJECT_LIMIT
+//    (unattributed, one counter whatever the id) and logged rate-limited, until expire()
+//    frees a slot. Messages held for a skeleton (pending poses and demonstrations) share one
+//    budget of max_pending_bytes; beyond it they are rejected UNKNOWN_SKELETON at once.
 // A subject's bad input never touches another subject's state.
 #include <chrono>
 #include <cstdint>
@@ -70,6 +75,10 @@ struct TrackerOptions {
   /// latched skeleton arrives up to a latch period after the first frames); replayed once it
   /// is accepted. Beyond this, the oldest are rejected UNKNOWN_SKELETON.
   std::size_t pending_frames = 64;
+  /// Subjects tracked at once (dropped subjects free their slot); >= 1.
+  std::size_t max_subjects = 1024;
+  /// Serialized bytes of the messages held for skeletons, all subjects together.
+  std::size_t max_pending_bytes = std::size_t{32} << 20;
 };
 
 /// Where a subject's style comes from now.
@@ -128,6 +137,7 @@ struct SubjectState {
   std::string style_request_key;  ///< publisher/sequence of the last StyleDemo acted on
   std::optional<msgs::StyleDemo> pending_demo;  ///< waiting for the skeleton
   std::deque<msgs::PoseFrame> pending_poses;    ///< waiting for the first skeleton
+  std::size_t pending_bytes = 0;  ///< serialized size of pending_poses and pending_demo
   long frames_since_style_encode = 0;
   std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY encoding
   std::uint64_t style_phase = 0;
@@ -192,6 +202,10 @@ class SubjectTracker {
   const std::map<msgs::RejectReason, ReasonCount>& unattributed() const { return unattributed_; }
   const std::deque<msgs::SubjectStatus>& dropped() const { return dropped_; }
   std::uint64_t subjects_dropped() const { return subjects_dropped_; }
+  /// Messages not examined because they named a subject beyond max_subjects.
+  std::uint64_t subjects_refused() const;
+  /// Serialized bytes now held for skeletons (pending poses and demonstrations).
+  std::size_t pending_bytes() const { return pending_bytes_; }
   /// Status of everything (header left to the caller).
   msgs::NodeStatus status(Clock::time_point now) const;
 
@@ -200,7 +214,13 @@ class SubjectTracker {
   const TrackerOptions& options() const { return options_; }
 
  private:
-  SubjectState& subject(const std::string& id, Clock::time_point now);
+  /// The subject's state, created if there is room; nullptr (and the message counted
+  /// SUBJECT_LIMIT) when a new subject would exceed max_subjects. `what` names the message.
+  SubjectState* subject(const std::string& id, Clock::time_point now, const std::string& what);
+  /// Keeps a message for the subject's skeleton within max_pending_bytes; false when over it.
+  bool hold_pose(SubjectState& s, const msgs::PoseFrame& msg);
+  bool hold_demo(SubjectState& s, const msgs::StyleDemo& msg);
+  std::deque<msgs::PoseFrame> take_pending_poses(SubjectState& s);
   void reject(SubjectState& s, msgs::RejectReason reason, const std::string& text);
   void notice(const SubjectState& s, const std::string& key, const std::string& text,
               Notice::Level level = Notice::Level::kInfo);
@@ -218,6 +238,7 @@ class SubjectTracker {
   std::map<msgs::RejectReason, ReasonCount> unattributed_;
   std::deque<msgs::SubjectStatus> dropped_;
   std::uint64_t subjects_dropped_ = 0;
+  std::size_t pending_bytes_ = 0;
   LatencyWindow all_latency_;
   std::vector<Notice> notices_;
 };
