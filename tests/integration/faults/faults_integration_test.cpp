@@ -56,6 +56,22 @@ const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-loco
 
 fs::path take(const std::string& name) { return kBandai / ("dataset-2_" + name + ".bvh"); }
 
+// Sanitizer builds (CMakePresets.json "asan"): resident memory says nothing there (ASan keeps
+// freed memory in quarantine, plus its shadow), so the memory bounds are reported, not checked,
+// and the processes run several times slower, so the time bounds stretch.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+constexpr double kSlowdown = kSanitized ? 4.0 : 1.0;
+
 #define SKIP_WITHOUT_DATA_OR_MODEL()                                                          \
   do {                                                                                        \
     if (!fs::exists(take("walk_normal_001"))) GTEST_SKIP() << "absent: " << kBandai.string(); \
@@ -491,7 +507,8 @@ TEST(FaultsIntegration, AFloodOfSubjectIdsIsCappedCountedAndCostsBoundedMemory) 
   // here) and allocator slack; without the cap the 5000 ids of one wave would cost about 100 MB.
   // It holds wave after wave: the freed subjects' memory is reused (the allocator's footprint
   // wanders by some MB from wave to wave, it does not climb).
-  for (int w = 0; w < kWaves; ++w) EXPECT_LT(rss_after[w] - rss_before, 48 * 1024) << "KiB after wave " << w + 1;
+  if (!kSanitized)
+    for (int w = 0; w < kWaves; ++w) EXPECT_LT(rss_after[w] - rss_before, 48 * 1024) << "KiB after wave " << w + 1;
 
   // The walker was served throughout: never a second without a window.
   std::vector<SysClock::time_point> during;
@@ -499,7 +516,8 @@ TEST(FaultsIntegration, AFloodOfSubjectIdsIsCappedCountedAndCostsBoundedMemory) 
     if (t > flood_start - 1s) during.push_back(t);
   ASSERT_GT(during.size(), 10u);
   EXPECT_GT(during.back(), flood_over);
-  for (std::size_t i = 1; i < during.size(); ++i) EXPECT_LT(ms(during[i] - during[i - 1]), 1000.0) << "window " << i;
+  for (std::size_t i = 1; i < during.size(); ++i)
+    EXPECT_LT(ms(during[i] - during[i - 1]), 1000.0 * kSlowdown) << "window " << i;
 
   // Logged, rate-limited: one subject_limit line per second at most, however many refusals.
   const std::string log = procs.log("node");
@@ -597,12 +615,13 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
     for (const auto t : received[s])
       if (t >= from && t <= to) in_span.push_back(t);
     EXPECT_GE(in_span.size(), static_cast<std::size_t>(0.9 * 10 * 30)) << s;
-    for (std::size_t i = 1; i < in_span.size(); ++i) EXPECT_LT(ms(in_span[i] - in_span[i - 1]), 500.0) << s;
+    for (std::size_t i = 1; i < in_span.size(); ++i)
+      EXPECT_LT(ms(in_span[i] - in_span[i - 1]), 500.0 * kSlowdown) << s;
   }
   std::sort(latency_ms.begin(), latency_ms.end());
   ASSERT_FALSE(latency_ms.empty());
   const double p99 = latency_ms[latency_ms.size() * 99 / 100];
-  EXPECT_LT(p99, 250.0);
+  EXPECT_LT(p99, 250.0 * kSlowdown);
   // The backlog of the stalled subscriber (10 s of windows, about 23 MB) did not pile up in the
   // node: its queue holds at most --pub-hwm windows. (With --pub-hwm 1000000 instead, this
   // fails: the node grows by the backlog.)
@@ -610,7 +629,7 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
   std::printf("window %zu bytes; capture -> healthy receipt p50 %.1f ms p99 %.1f ms; node VmRSS %ld -> %ld KiB "
               "over 10 s (pub-hwm queue at most %.0f KiB); the slow subscriber took %d\n",
               window_bytes, latency_ms[latency_ms.size() / 2], p99, rss_start, rss_end, queue_kib, slow_got.load());
-  EXPECT_LT(rss_end - rss_start, static_cast<long>(queue_kib) + 8 * 1024) << "KiB";
+  if (!kSanitized) EXPECT_LT(rss_end - rss_start, static_cast<long>(queue_kib) + 8 * 1024) << "KiB";
   EXPECT_GT(slow_got.load(), 10);
 }
 
