@@ -12,6 +12,7 @@ endif()
 option(STYLECAST_BUILD_TESTS "Build the unit and integration tests" ON)
 option(STYLECAST_BUILD_BENCH "Build the benchmarks (never run by the tests)" ON)
 option(STYLECAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STYLECAST_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; docs/reliability.md)" OFF)
 
 # Every binary lands in build/bin so the README, launch files and tests name one place.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -20,8 +21,25 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 add_compile_options(-Wall -Wextra)
 if(STYLECAST_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: undefined behaviour fails the test or fuzzer instead of printing
+  # a line and going on.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Every executable carries the sanitizers' default options and the path of the leak
+  # suppressions (tests/sanitizers/), so tests, the processes they start and the fuzzers all
+  # run alike without any environment; ASAN_OPTIONS etc. still override.
+  add_library(stylecast_sanitizer_options OBJECT tests/sanitizers/default_options.cpp)
+  target_compile_definitions(stylecast_sanitizer_options PRIVATE
+    STYLECAST_SANITIZER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/sanitizers")
+  link_libraries($<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:stylecast_sanitizer_options>)
+endif()
+if(STYLECAST_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "STYLECAST_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "cmake --preset asan, or -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage instrumentation for everything the fuzzers reach; only tests/fuzz links libFuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -47,4 +65,7 @@ if(STYLECAST_BUILD_TESTS)
 endif()
 if(STYLECAST_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(STYLECAST_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
