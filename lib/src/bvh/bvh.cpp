@@ -137,6 +137,8 @@ int detect_translation_joint(const Motion& motion) {
     return depth[static_cast<std::size_t>(a)] < depth[static_cast<std::size_t>(b)];
   });
 
+  // Nothing moves without frames; and col() of an empty matrix offsets a null pointer (UBSan).
+  if (motion.frame_count() == 0) return 0;
   const auto maps = map_channels(motion.joint_channels);
   for (const int j : by_depth) {
     const JointChannelMap& map = maps[static_cast<std::size_t>(j)];
