@@ -1,0 +1,37 @@
+// The trainer's YAML reader on hostile keys (found by tests/fuzz/fuzz_config): YAML allows a
+// list or mapping as a key, and the reader must say so as an InputError naming the file and
+// line, not let yaml-cpp's conversion error escape.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include "process_files.hpp"
+#include "stylecast/common/error.hpp"
+#include "stylecast/train/trainer.hpp"
+
+namespace stylecast::train {
+namespace {
+
+void expect_key_error(const std::string& yaml, std::size_t line) {
+  test::TempDir dir("stylecast-train-config-");
+  const auto path = dir.path() / "config.yaml";
+  std::ofstream(path) << yaml;
+  try {
+    load_config(path);
+    FAIL() << "expected InputError for:\n" << yaml;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path.string());
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_NE(e.message().find("plain name"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainerConfig, AListAsASectionNameIsAnInputError) { expect_key_error("? [data, model]\n: 1\n", 1); }
+
+TEST(TrainerConfig, AMappingAsAKeyInsideASectionIsAnInputError) {
+  expect_key_error("data:\n  kind: h36m\n  ? {dir: x}\n  : 1\n", 3);
+}
+
+}  // namespace
+}  // namespace stylecast::train
