@@ -10,7 +10,12 @@
 //     tick, decode every subject's PoseFrame, update the state machine, compute all windows
 //     (batched) and serialise them; the largest N whose p99 tick stays under the frame time.
 // Usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S]
-//                   [--capacity N,N,...] [--skip-e2e] [--threads T]
+//                   [--capacity N,N,...] [--skip-e2e] [--threads T] [--compute-only]
+//                   [--windows N] [--instrument naive|incremental|eigen]
+// Wall-clock figures move with the load of a shared machine; instruction counts do not:
+//   valgrind --tool=callgrind --collect-atstart=no build/bin/bench_node --compute-only \
+//            --windows 50 --instrument naive      (then eigen; divide the Ir total by 50)
+// collects only inside the chosen path's calls (callgrind client requests, no-ops natively).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +29,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <valgrind/callgrind.h>
 
 #include "child_process.hpp"
 #include "stylecast/bvh/bvh.hpp"
@@ -78,6 +85,19 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
 
 // ---- 1. compute per window ------------------------------------------------------------
 
+std::string g_instrument;  // --instrument: the path whose calls callgrind collects
+
+/// Collection on for the calls of path `name` when it is the instrumented one.
+struct Collect {
+  explicit Collect(const char* name) : on(g_instrument == name) {
+    if (on) CALLGRIND_TOGGLE_COLLECT;
+  }
+  ~Collect() {
+    if (on) CALLGRIND_TOGGLE_COLLECT;
+  }
+  bool on;
+};
+
 void bench_compute(const std::string& label, const fs::path& dir, const kinematics::PoseSequence* real, int windows) {
   if (!fs::exists(dir / "weights.pt")) {
     std::printf("  %-18s (no model at %s)\n", label.c_str(), dir.c_str());
@@ -115,15 +135,24 @@ void bench_compute(const std::string& label, const fs::path& dir, const kinemati
       }
       history.row(history.rows() - 1) = frame(first + k).transpose();
     }
-    auto out_naive = model->rollout(history, b, m);
+    {
+      Collect c("naive");
+      auto out_naive = model->rollout(history, b, m);
+    }
     naive.push_back(us_since(t));
     t = Clock::now();
-    for (int k = 0; k < m; ++k) torch_path->observe(*ts, frame(first + k));
-    auto out_inc = torch_path->rollout(*ts, b, m);
+    {
+      Collect c("incremental");
+      for (int k = 0; k < m; ++k) torch_path->observe(*ts, frame(first + k));
+      auto out_inc = torch_path->rollout(*ts, b, m);
+    }
     incremental.push_back(us_since(t));
     t = Clock::now();
-    for (int k = 0; k < m; ++k) eigen_path->observe(*es, frame(first + k));
-    auto out_eigen = eigen_path->rollout(*es, b, m);
+    {
+      Collect c("eigen");
+      for (int k = 0; k < m; ++k) eigen_path->observe(*es, frame(first + k));
+      auto out_eigen = eigen_path->rollout(*es, b, m);
+    }
     eigen.push_back(us_since(t));
     f += m;
   }
@@ -285,7 +314,8 @@ int main(int argc, char** argv) {
   fs::path take = fs::path(STYLECAST_DATA_DIR) / "bandai2" / "dataset-2_walk_normal_001.bvh";
   fs::path bin = STYLECAST_BIN_DIR;
   double e2e_seconds = 10;
-  bool skip_e2e = false;
+  bool skip_e2e = false, compute_only = false;
+  int windows = 300;
   int threads = 2;
   std::vector<int> capacity = {50, 100, 150, 200, 250, 300, 400};
   for (int i = 1; i < argc; ++i) {
@@ -299,6 +329,9 @@ int main(int argc, char** argv) {
     else if (a == "--take") take = next();
     else if (a == "--e2e-seconds") e2e_seconds = std::stod(next());
     else if (a == "--skip-e2e") skip_e2e = true;
+    else if (a == "--compute-only") compute_only = true;
+    else if (a == "--windows") windows = std::stoi(next());
+    else if (a == "--instrument") g_instrument = next();
     else if (a == "--threads") threads = std::stoi(next());
     else if (a == "--capacity") {
       capacity.clear();
@@ -307,7 +340,8 @@ int main(int argc, char** argv) {
       while (std::getline(ss, n, ',')) capacity.push_back(std::stoi(n));
     } else {
       std::printf("usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S] "
-                  "[--skip-e2e] [--threads T] [--capacity N,N,...]\n");
+                  "[--skip-e2e] [--threads T] [--capacity N,N,...] [--compute-only] [--windows N] "
+                  "[--instrument naive|incremental|eigen]\n");
       return a == "--help" || a == "-h" ? 0 : 2;
     }
   }
@@ -317,8 +351,10 @@ int main(int argc, char** argv) {
               take.filename().c_str(), clip.frame_count());
 
   std::printf("\n1. compute per window (m = 10), single thread\n");
-  bench_compute("bandai-locomotion", model_dir, &clip.poses, 300);
-  bench_compute("h36m", h36m_dir, nullptr, 300);
+  bench_compute("bandai-locomotion", model_dir, &clip.poses, windows);
+  if (!g_instrument.empty()) return 0;  // a callgrind run: the locomotion model's paths only
+  bench_compute("h36m", h36m_dir, nullptr, windows);
+  if (compute_only) return 0;
 
   if (!skip_e2e) {
     std::printf("\n2. end-to-end over loopback TCP, 30 Hz, one subject, K = 1 (%.0f s)\n", e2e_seconds);

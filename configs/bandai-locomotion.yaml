@@ -21,7 +21,7 @@ model:
   demo_min: 30
   local_motion: true
 train:
-  steps: 4500
+  steps: 2800
   batch: 32
   lr: 0.002
   lr_decay: cosine

@@ -24,6 +24,18 @@ const MatF& param(const std::map<std::string, MatF>& p, const std::string& name)
   return it->second;
 }
 
+/// out = W x. A single column goes to BLAS as a matrix-vector product (sgemv), which at
+/// batch 1 costs less than sgemm's packing.
+template <typename X>
+void product(MatF& out, const MatF& W, const X& x) {
+  if (x.cols() == 1) {
+    out.resize(W.rows(), 1);
+    out.col(0).noalias() = W * x.col(0);
+  } else {
+    out.noalias() = W * x;
+  }
+}
+
 struct Gru {
   MatF w_ih, w_hh;
   VecF b_ih, b_hh;
@@ -40,7 +52,7 @@ struct Gru {
   /// h <- GRU(x, h) for every column. gi, gh: scratch.
   template <typename X>
   void step(const X& x, MatF& h, MatF& gi, MatF& gh) const {
-    gi.noalias() = w_ih * x;
+    product(gi, w_ih, x);
     gi.colwise() += b_ih;
     gates(gi, h, gh);
   }
@@ -48,7 +60,7 @@ struct Gru {
   /// h <- GRU given the input projection gi = W_ih x + b_ih (3H x B).
   void gates(const MatF& gi, MatF& h, MatF& gh) const {
     const int H = hidden;
-    gh.noalias() = w_hh * h;
+    product(gh, w_hh, h);
     gh.colwise() += b_hh;
     const Eigen::ArrayXXf r = (gi.topRows(H) + gh.topRows(H)).array().logistic();
     const Eigen::ArrayXXf z = (gi.middleRows(H, H) + gh.middleRows(H, H)).array().logistic();
@@ -60,8 +72,14 @@ struct Gru {
 class EigenState final : public PredictorState {
  public:
   long frames_observed() const override { return count; }
-  PoseSequence recent;  // last `history` frames, world frame
   long count = 0;
+  // The last observed frame, converted once: its model row relative to itself (model_dim,
+  // for the held dims of the output), its modelled dims, its canonical frame (world position
+  // and heading), and its velocity after the frame before (raw, local with local motion).
+  Eigen::VectorXd row;
+  VecF modelled, velocity;
+  kinematics::CanonicalFrame frame;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   // The encoder state, and the input features of observed frames not yet stepped into it
   // (stepped for all subjects at once at the next rollout).
   mutable VecF h;
@@ -119,7 +137,6 @@ class EigenPredictor final : public Predictor {
 
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
-    s->recent.resize(0, info_.pose_dim());
     s->h = VecF::Zero(info_.config.hidden);
     return s;
   }
@@ -130,27 +147,33 @@ class EigenPredictor final : public Predictor {
       throw std::invalid_argument("observe: pose has " + std::to_string(pose.size()) + " values, the model needs " +
                                   std::to_string(info_.pose_dim()));
     if (!pose.allFinite()) throw std::invalid_argument("observe: pose is not finite");
-    const Eigen::Index n = s.recent.rows();
-    {
-      // This frame after the previous one, both relative to the previous (frame-invariant).
-      PoseSequence pair(n > 0 ? 2 : 1, info_.pose_dim());
-      if (n > 0) pair.row(0) = s.recent.row(n - 1);
-      pair.row(pair.rows() - 1) = pose.transpose();
-      const MatF M = modelled_rows(model_rows(pair, 0, nullptr));
-      VecF x(2 * D_);
-      x.head(D_) = pose_features(M.col(M.cols() - 1));
-      x.tail(D_) = velocity_features(M.col(0), M.col(M.cols() - 1));
-      s.pending.push_back(std::move(x));
-      if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
+    // This frame in its own terms (one conversion a frame); the step from the previous frame
+    // is what to_local of the pair and local_velocity give: the invariant dims' difference, the
+    // root's displacement in the previous heading frame and the turn (MotionModel::observe).
+    kinematics::CanonicalFrame frame;
+    const PoseSequence row = model_rows(PoseSequence(pose.transpose()), 0, &frame);
+    const MatF M = modelled_rows(row);
+    VecF velocity = s.count > 0 ? VecF(M.col(0) - s.modelled) : VecF::Zero(D_);
+    const Eigen::Vector3d translation = pose.segment<3>(kinematics::translation_index());
+    if (local() && s.count > 0) {
+      const int up = info_.skeleton.up_axis;
+      const Eigen::Vector3d step =
+          Eigen::AngleAxisd(-s.frame.heading_rad, Eigen::Vector3d::Unit(up)) * (translation - s.translation);
+      velocity[tf_] = static_cast<float>(step[(up + 1) % 3]);
+      velocity[ts_] = static_cast<float>(step[(up + 2) % 3]);
+      velocity[th_] = static_cast<float>(std::remainder(frame.heading_rad - s.frame.heading_rad, 2.0 * M_PI));
     }
-    if (n < info_.config.history) {
-      s.recent.conservativeResize(n + 1, Eigen::NoChange);
-    } else {
-      PoseSequence shifted = s.recent.bottomRows(n - 1);
-      s.recent.topRows(n - 1) = shifted;
-    }
-    s.recent.row(s.recent.rows() - 1) = pose.transpose();
+    VecF x(2 * D_);
+    x.head(D_) = pose_features(M.col(0));
+    x.tail(D_) = velocity.cwiseQuotient(vstd_);
+    s.pending.push_back(std::move(x));
+    s.row = row.row(0).transpose();
+    s.modelled = M.col(0);
+    s.velocity = std::move(velocity);
+    s.frame = frame;
+    s.translation = translation;
     ++s.count;
+    if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
   }
 
   Eigen::VectorXf encode_behavior(const PoseSequence& demo_in) const override {
@@ -271,23 +294,13 @@ class EigenPredictor final : public Predictor {
       for (std::size_t i = lo; i < hi; ++i) batch.push_back(static_cast<const EigenState*>(states[i]));
       flush_pending(batch);
     }
-    // Per subject: the last two frames in the model's rows (relative to the last), its frame.
-    std::vector<PoseSequence> hist(B);
-    std::vector<kinematics::CanonicalFrame> frame(B);
-    std::vector<MatF> M(B);  // D x T
-    for (int i = 0; i < B; ++i) {
-      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-      const Eigen::Index T = std::min<Eigen::Index>(s.recent.rows(), 2);
-      hist[i] = model_rows(s.recent.bottomRows(T), T - 1, &frame[i]);
-      M[i] = modelled_rows(hist[i]);
-    }
+    // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.
     MatF h(H, B), gi, gh, x(2 * D_ + Z, B);
     MatF pose(D_, B), velocity(D_, B);
     for (int i = 0; i < B; ++i) {
-      const MatF& Mi = M[i];
-      const Eigen::Index T = Mi.cols();
-      pose.col(i) = Mi.col(T - 1);
-      velocity.col(i) = T > 1 ? local_delta(Mi.col(T - 2), Mi.col(T - 1)) : VecF::Zero(D_);
+      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
+      pose.col(i) = s.modelled;
+      velocity.col(i) = s.velocity;
       x.col(i).tail(Z) = *styles[lo + i];
     }
     for (int i = 0; i < B; ++i) h.col(i) = static_cast<const EigenState&>(*states[lo + i]).h;
@@ -300,7 +313,7 @@ class EigenPredictor final : public Predictor {
       for (int k = 0; k < m; ++k) {
         features_into(pose, velocity, x);
         decoder_.step(x, hd, gi, gh);
-        head_out.noalias() = head_w_ * hd;
+        product(head_out, head_w_, hd);
         head_out.colwise() += head_b_;
         velocity = head_out.array().colwise() * vstd_.array();
         if (local()) {  // local velocity: into the world through the current heading
@@ -324,13 +337,13 @@ class EigenPredictor final : public Predictor {
       }
     }
     for (int i = 0; i < B; ++i) {
-      const Eigen::Index T = hist[i].rows();
+      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
       PoseSequence o(frames, info_.model_dim());
       for (int f = 0; f < frames; ++f) {
-        o.row(f) = hist[i].row(T - 1);
+        o.row(f) = s.row.transpose();
         for (int d = 0; d < D_; ++d) o(f, dims_[d]) = generated[f](d, i);
       }
-      out[lo + i] = world_rows(o, frame[i]);
+      out[lo + i] = world_rows(o, s.frame);
     }
   }
 
