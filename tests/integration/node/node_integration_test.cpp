@@ -209,12 +209,14 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
       diff = std::max(diff, std::abs(wa.joint_positions(i) - it->second.joint_positions(i)));
     if (frame < first_styled) {
       EXPECT_EQ(wa.style().source(), msgs::STYLE_SOURCE_HISTORY);
-      EXPECT_LT(diff, 1e-6) << "frame " << frame << ": same input, same style, different windows";
+      // Float rounding only (the nodes' BLAS calls may group subjects differently, and the
+      // root integrates its steps): 1e-4 cm, against differences of 1e-2 cm and more below.
+      EXPECT_LT(diff, 1e-4) << "frame " << frame << ": same input, same style, different windows";
       ++same_before;
     } else {
       EXPECT_EQ(it->second.style().source(), msgs::STYLE_SOURCE_HISTORY);  // the plain node has no presets
       ++compared_after;
-      if (diff > 1e-3) ++differ_after;
+      if (diff > 1e-2) ++differ_after;
     }
   }
   EXPECT_GE(same_before, 15);
