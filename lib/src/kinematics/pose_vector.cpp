@@ -171,8 +171,12 @@ std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence
 void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse) {
   std::vector<Eigen::Matrix3d> R(references.size());
   for (std::size_t j = 0; j < references.size(); ++j) R[j] = expmap_to_matrix(references[j]);
+  relative_to_references(rows, R, inverse);
+}
+
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Matrix3d>& R, bool inverse) {
   for (Eigen::Index f = 0; f < rows.rows(); ++f)
-    for (std::size_t j = 0; j < references.size(); ++j) {
+    for (std::size_t j = 0; j < R.size(); ++j) {
       auto r = rows.row(f).segment<3>(rotation_index(static_cast<int>(j)));
       const Eigen::Matrix3d M = expmap_to_matrix(r.transpose());
       r = matrix_to_expmap(inverse ? Eigen::Matrix3d(R[j] * M) : Eigen::Matrix3d(R[j].transpose() * M)).transpose();

@@ -236,15 +236,18 @@ torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const 
 }
 
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
-                        kinematics::CanonicalFrame* frame) {
+                        kinematics::CanonicalFrame* frame, const std::vector<Eigen::Matrix3d>* reference_matrices) {
   PoseSequence rows = info.config.canonicalise ? kinematics::to_local(info.skeleton, poses, reference, frame) : poses;
-  if (!info.normalisation.rotation_references.empty())
+  if (reference_matrices) kinematics::relative_to_references(rows, *reference_matrices, false);
+  else if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
   return rows;
 }
 
-PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame) {
-  if (!info.normalisation.rotation_references.empty())
+PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
+                        const std::vector<Eigen::Matrix3d>* reference_matrices) {
+  if (reference_matrices) kinematics::relative_to_references(rows, *reference_matrices, true);
+  else if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
   return info.config.canonicalise ? kinematics::from_local(info.skeleton, rows, frame) : rows;
 }

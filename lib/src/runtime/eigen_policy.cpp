@@ -105,6 +105,7 @@ class EigenPredictor final : public Predictor {
     std_ = n.std;
     vstd_ = n.velocity_std;
     mask_ = VecF::Ones(D_);
+    for (const auto& r : n.rotation_references) references_.push_back(kinematics::expmap_to_matrix(r));
     if (info_.config.canonicalise) {
       const auto t = kinematics::trajectory_dims(info_.skeleton);
       auto index = [&](int k) { return static_cast<int>(std::find(dims_.begin(), dims_.end(), k) - dims_.begin()); };
@@ -230,10 +231,10 @@ class EigenPredictor final : public Predictor {
   bool local() const { return th_ >= 0; }
 
   PoseSequence model_rows(const PoseSequence& poses, Eigen::Index reference, kinematics::CanonicalFrame* frame) const {
-    return model::model_rows(info_, poses, reference, frame);
+    return model::model_rows(info_, poses, reference, frame, references_.empty() ? nullptr : &references_);
   }
   PoseSequence world_rows(const PoseSequence& rows, const kinematics::CanonicalFrame& frame) const {
-    return model::world_rows(info_, rows, frame);
+    return model::world_rows(info_, rows, frame, references_.empty() ? nullptr : &references_);
   }
 
   /// Rotates the horizontal components of every column of v by angle[column] about up.
@@ -357,6 +358,7 @@ class EigenPredictor final : public Predictor {
   int D_ = 0;
   VecF mean_, std_, vstd_;
   VecF mask_;                        // 0 at the trajectory dims of local-motion models
+  std::vector<Eigen::Matrix3d> references_;  // rotation references as matrices (once, not per frame)
   int tf_ = -1, ts_ = -1, th_ = -1;  // their modelled indices (forward, side, heading)
 };
 

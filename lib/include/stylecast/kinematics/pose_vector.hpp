@@ -102,6 +102,8 @@ PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, con
 std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence>& sequences, int joint_count);
 /// r_j -> log(exp(ref_j)^T exp(r_j)) for every joint j of every row, or back with `inverse`.
 void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse);
+/// The same with the references as rotation matrices (converted once by a caller on a hot path).
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Matrix3d>& references, bool inverse);
 
 /// Frame-invariant velocity of local row `cur` after row `prev` (same reference): cur - prev
 /// with the horizontal displacement rotated into prev's heading frame, i.e.
