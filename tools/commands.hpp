@@ -11,7 +11,7 @@ struct ExitRequest {
 
 void add_bvh_commands(CLI::App& app);   // stylecast bvh info|convert
 void add_eval_commands(CLI::App& app);  // stylecast eval h36m ...
-void add_train_commands(CLI::App& app);    // stylecast train --config FILE.yaml
+void add_train_commands(CLI::App& app);    // stylecast train --config FILE.yaml, train-classifier
 void add_predict_commands(CLI::App& app);  // stylecast predict --model DIR --context FILE ...
 void add_style_eval_commands(CLI::App& app);  // stylecast eval style (after add_eval_commands)
 void add_topic_commands(CLI::App& app);    // stylecast topic list|echo|hz ENDPOINT [TOPIC...]
