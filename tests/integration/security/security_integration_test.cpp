@@ -201,7 +201,10 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
     double diff = 0;
     for (int i = 0; i < w.joint_positions_size(); ++i)
       diff = std::max(diff, std::abs(w.joint_positions(i) - it->second.joint_positions(i)));
-    EXPECT_LT(diff, 1e-6) << "frame " << frame << ": the guarded node's window differs from the reference's";
+    // Float rounding only (BLAS kernels may sum in another order for differently aligned
+    // buffers, and the root integrates its steps): 1e-4 cm. An intruder's frames moved the
+    // windows by ~170 cm when its key was listed.
+    EXPECT_LT(diff, 1e-4) << "frame " << frame << ": the guarded node's window differs from the reference's";
   }
   EXPECT_GE(compared, 15);
 
