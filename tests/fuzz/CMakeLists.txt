@@ -11,6 +11,7 @@ add_custom_target(stylecast_fuzzers)
 function(stylecast_fuzzer name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer-no-link)  # header code inlined here counts too
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(stylecast_fuzzers ${name})
