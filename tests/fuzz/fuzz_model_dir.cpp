@@ -10,6 +10,7 @@
 // naming it. A model it loads predicts: a short zero-motion history goes through
 // predict(), so sizes and indices read from model.json are used as the node would use them.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
@@ -39,10 +40,14 @@ constexpr const char* kFuzzedFile = "model.json";
 constexpr const char* kFixedFile = "weights.pt";
 #endif
 
+fs::path source_model_dir() {
+  const char* from_env = std::getenv("STYLECAST_FUZZ_MODEL");
+  return from_env && *from_env ? fs::path(from_env) : fs::path(STYLECAST_FUZZ_MODEL_DIR);
+}
+
 fs::path model_dir() {
   static const fs::path dir = [] {
-    const char* from_env = std::getenv("STYLECAST_FUZZ_MODEL");
-    const fs::path source = from_env && *from_env ? fs::path(from_env) : fs::path(STYLECAST_FUZZ_MODEL_DIR);
+    const fs::path source = source_model_dir();
     const fs::path target = stylecast::fuzz::ScratchDir::get() / "model";
     std::error_code ec;
     fs::create_directories(target, ec);
@@ -58,6 +63,13 @@ fs::path model_dir() {
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   model::set_inference_threads(1);  // one core per fuzzing job
   (void)model_dir();
+  // The fixed file only takes the fuzzer past the metadata when the model loads as it is.
+  try {
+    (void)model::MotionModel::load(source_model_dir());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: WARNING: %s does not load (%s): only inputs rejected before the %s are reached\n",
+                 kTarget, source_model_dir().c_str(), e.what(), kFixedFile);
+  }
   return 0;
 }
 
