@@ -599,8 +599,14 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
       }
       t.copy_(v);
     }
+  } catch (const InputError&) {
+    throw;
   } catch (const c10::Error& e) {
     throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    // libtorch's archive reader also throws plain standard exceptions on some corrupt files
+    // (std::out_of_range from a map lookup, found by fuzz_model_weights).
+    throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what());
   }
   return MotionModel(std::move(impl));
 }

@@ -247,8 +247,12 @@ StyleClassifier StyleClassifier::load(const std::filesystem::path& dir) {
       if (v.sizes() != p.value().sizes()) throw InputError(weights_path.string(), "parameter " + p.key() + " has the wrong shape");
       p.value().copy_(v);
     }
+  } catch (const InputError&) {
+    throw;
   } catch (const c10::Error& e) {
     throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what());
   }
   return StyleClassifier(std::move(impl));
 }
