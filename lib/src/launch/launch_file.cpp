@@ -318,8 +318,12 @@ class LaunchReader {
     if (const YAML::Node cwd = p["cwd"]) {
       const fs::path c = expanded(cwd, what + " 'cwd'");
       spec.working_directory = (c.is_absolute() ? c : dir_ / c).lexically_normal();
-      if (!fs::is_directory(spec.working_directory))
-        fail(cwd, what + ": 'cwd' " + spec.working_directory.string() + " is not a directory");
+      // error_code: a path the OS cannot even look up (too long, a loop of links) is no
+      // directory either, not a filesystem_error.
+      std::error_code ec;
+      if (!fs::is_directory(spec.working_directory, ec))
+        fail(cwd, what + ": 'cwd' " + spec.working_directory.string() + " is not a directory" +
+                      (ec && ec != std::errc::no_such_file_or_directory ? " (" + ec.message() + ")" : ""));
     }
     return spec;
   }

@@ -207,6 +207,15 @@ TEST(LaunchFileErrors, MissingOrMalformedPieces) {
   EXPECT_NE(parse_error("processes: [\n").find("/launch/test.yaml:"), std::string::npos);  // YAML syntax, with a line
 }
 
+// Found by tests/fuzz/fuzz_launch: a cwd the OS refuses to look up (ENAMETOOLONG) escaped as
+// std::filesystem::filesystem_error instead of an InputError naming the file and line.
+TEST(LaunchFileErrors, ACwdTooLongToLookUpIsNotADirectory) {
+  const std::string cwd = "/" + std::string(5000, 'x');
+  const std::string error = parse_error("processes:\n  - {name: a, exec: sh, cwd: " + cwd + "}\n");
+  EXPECT_NE(error.find("/launch/test.yaml:2: process 'a': 'cwd' /xxx"), std::string::npos) << error;
+  EXPECT_NE(error.find("is not a directory (File name too long)"), std::string::npos) << error;
+}
+
 TEST(DataRoot, EnvironmentWinsThenTheFirstExistingCandidate) {
   TempDir dir;
   fs::create_directories(dir.path() / "second");
