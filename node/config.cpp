@@ -8,6 +8,7 @@
 #include <set>
 
 #include "stylecast/common/error.hpp"
+#include "stylecast/common/yaml_keys.hpp"
 
 namespace stylecast::node {
 namespace {
@@ -42,17 +43,22 @@ constexpr const char* kFooter =
     "2 bad command line or config.";
 
 template <typename T>
-void read(const YAML::Node& root, const std::string& key, T& out, std::set<std::string>& known) {  // NOLINT
+void read(const std::string& path, const YAML::Node& root, const std::string& key, T& out,  // NOLINT
+          std::set<std::string>& known) {
   std::string alt = key;
   for (char& c : alt)
     if (c == '-') c = '_';
   known.insert(key);
   known.insert(alt);
-  // Fresh nodes each time: assigning to a YAML::Node writes through to what it refers to.
-  if (const YAML::Node n = root[key]) {
+  // Copies, never assignments: assigning to a YAML::Node writes through to what it refers to.
+  const YAML::Node primary = root[key];
+  const YAML::Node n = primary ? primary : root[alt];
+  if (!n) return;
+  try {
     out = n.as<T>();
-  } else if (const YAML::Node m = root[alt]) {
-    out = m.as<T>();
+  } catch (const YAML::Exception&) {
+    const std::string shown = n.IsScalar() ? ", not '" + n.Scalar() + "'" : ", not a list or a mapping";
+    throw InputError(path, yaml::line_of(n), "bad value for '" + key + "'" + shown);
   }
 }
 
@@ -75,7 +81,7 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
   } catch (const YAML::BadFile&) {
     throw InputError(path, "cannot open the config file");
   } catch (const YAML::Exception& e) {
-    throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+    throw InputError(path, yaml::error_line(e), e.msg);
   }
   const YAML::Node& root = loaded;
   if (!root.IsMap()) throw InputError(path, "expected a YAML mapping of options");
@@ -85,37 +91,36 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
       c.sub = {root["sub"].as<std::string>()};
       known.insert("sub");
     } else {
-      read(root, "sub", c.sub, known);
+      read(path, root, "sub", c.sub, known);
     }
-    read(root, "pub", c.pub, known);
-    read(root, "endpoint-file", c.endpoint_file, known);
-    read(root, "model", c.model, known);
-    read(root, "name", c.name, known);
-    read(root, "window", c.window, known);
-    read(root, "horizon", c.horizon, known);
-    read(root, "stride", c.stride, known);
-    read(root, "subjects", c.subjects, known);
-    read(root, "style-library", c.style_library, known);
-    read(root, "subject-timeout", c.subject_timeout_s, known);
-    read(root, "max-bridge", c.max_bridge_frames, known);
-    read(root, "status-period", c.status_period_s, known);
-    read(root, "backend", c.backend, known);
-    read(root, "threads", c.threads, known);
-    read(root, "log-period", c.log_period_s, known);
-    read(root, "quiet", c.quiet, known);
-    read(root, "max-message-bytes", c.max_message_bytes, known);
-    read(root, "curve-key", c.curve_key, known);
-    read(root, "allow-publishers", c.allow_publishers, known);
-    read(root, "allow-subscribers", c.allow_subscribers, known);
-    read(root, "max-subjects", c.max_subjects, known);
-    read(root, "pub-hwm", c.pub_hwm, known);
+    read(path, root, "pub", c.pub, known);
+    read(path, root, "endpoint-file", c.endpoint_file, known);
+    read(path, root, "model", c.model, known);
+    read(path, root, "name", c.name, known);
+    read(path, root, "window", c.window, known);
+    read(path, root, "horizon", c.horizon, known);
+    read(path, root, "stride", c.stride, known);
+    read(path, root, "subjects", c.subjects, known);
+    read(path, root, "style-library", c.style_library, known);
+    read(path, root, "subject-timeout", c.subject_timeout_s, known);
+    read(path, root, "max-bridge", c.max_bridge_frames, known);
+    read(path, root, "status-period", c.status_period_s, known);
+    read(path, root, "backend", c.backend, known);
+    read(path, root, "threads", c.threads, known);
+    read(path, root, "log-period", c.log_period_s, known);
+    read(path, root, "quiet", c.quiet, known);
+    read(path, root, "max-message-bytes", c.max_message_bytes, known);
+    read(path, root, "curve-key", c.curve_key, known);
+    read(path, root, "allow-publishers", c.allow_publishers, known);
+    read(path, root, "allow-subscribers", c.allow_subscribers, known);
+    read(path, root, "max-subjects", c.max_subjects, known);
+    read(path, root, "pub-hwm", c.pub_hwm, known);
   } catch (const YAML::Exception& e) {
-    throw InputError(path, static_cast<std::size_t>(e.mark.line + 1), e.msg);
+    throw InputError(path, yaml::error_line(e), e.msg);
   }
   for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
-    if (!known.count(key))
-      throw InputError(path, static_cast<std::size_t>(kv.first.Mark().line + 1), "unknown option '" + key + "'");
+    const auto key = yaml::key_name(kv.first, path);
+    if (!known.count(key)) throw InputError(path, yaml::line_of(kv.first), "unknown option '" + key + "'");
   }
   // Relative paths in a config file are relative to the file.
   const auto base = std::filesystem::path(path).parent_path();

@@ -9,15 +9,14 @@
 #include <set>
 
 #include "stylecast/common/error.hpp"
+#include "stylecast/common/yaml_keys.hpp"
 #include "stylecast/data/pose_text.hpp"
 #include "stylecast/transport/topic.hpp"
 
 namespace stylecast::sim {
 namespace {
 
-std::size_t line_of(const YAML::Node& node) {
-  return node.IsDefined() && node.Mark().line >= 0 ? static_cast<std::size_t>(node.Mark().line) + 1 : 0;
-}
+using yaml::line_of;
 
 std::optional<int> parse_int(std::string_view text) {
   int value = 0;
@@ -63,14 +62,7 @@ class ScenarioReader {
   }
 
   void check_keys(const YAML::Node& map, std::initializer_list<const char*> allowed, const std::string& what) const {
-    for (const auto& entry : map) {
-      const std::string key = entry.first.as<std::string>();
-      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; })) {
-        std::string list;
-        for (const char* k : allowed) list += (list.empty() ? "" : ", ") + std::string(k);
-        fail(entry.first, "unknown key '" + key + "' in " + what + " (expected one of: " + list + ")");
-      }
-    }
+    yaml::check_keys(map, allowed, what, source_);
   }
 
   template <typename T>

@@ -31,6 +31,9 @@ endif()
 stylecast_unit_tests(transport stylecast_transport)
 stylecast_unit_tests(runtime stylecast_runtime)
 stylecast_unit_tests(launch stylecast_launch)
+if(TARGET stylecast_node_config)
+  stylecast_unit_tests(node stylecast_node_config)  # node/config.cpp: the --config reader
+endif()
 stylecast_unit_tests(render stylecast_render PkgConfig::CAIRO)  # cairo: reads the PNGs back
 if(TARGET test_render)
   add_dependencies(test_render stylecast)  # render_cli_test runs build/bin/stylecast render

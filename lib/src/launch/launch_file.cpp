@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "stylecast/common/error.hpp"
+#include "stylecast/common/yaml_keys.hpp"
 
 namespace stylecast::launch {
 namespace fs = std::filesystem;
@@ -207,9 +208,7 @@ bool is_valid_process_name(std::string_view name) {
 
 namespace {
 
-std::size_t line_of(const YAML::Node& node) {
-  return node.IsDefined() && node.Mark().line >= 0 ? static_cast<std::size_t>(node.Mark().line) + 1 : 0;
-}
+using yaml::line_of;
 
 class LaunchReader {
  public:
@@ -254,14 +253,7 @@ class LaunchReader {
   }
 
   void check_keys(const YAML::Node& map, std::initializer_list<const char*> allowed, const std::string& what) const {
-    for (const auto& entry : map) {
-      const std::string key = entry.first.as<std::string>();
-      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; })) {
-        std::string list;
-        for (const char* k : allowed) list += (list.empty() ? "" : ", ") + std::string(k);
-        fail(entry.first, "unknown key '" + key + "' in " + what + " (expected one of: " + list + ")");
-      }
-    }
+    yaml::check_keys(map, allowed, what, source_.string());
   }
 
   std::string scalar(const YAML::Node& node, const std::string& what) const {

@@ -8,6 +8,7 @@
 
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/fnv1a.hpp"
+#include "stylecast/common/yaml_keys.hpp"
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/data/pose_text.hpp"
 #include "stylecast/data/takes.hpp"
@@ -16,14 +17,8 @@
 namespace stylecast::train {
 namespace {
 
-std::size_t line_of(const YAML::Node& n) { return n.Mark().line >= 0 ? static_cast<std::size_t>(n.Mark().line) + 1 : 0; }
-
-// YAML allows any node as a mapping key ("? [a, b]: 1"); a config key is a plain name.
-std::string key_text(const YAML::Node& key, const std::string& source) {
-  if (!key.IsScalar())
-    throw InputError(source, line_of(key), "a key must be a plain name (not empty, a list or a mapping)");
-  return key.Scalar();
-}
+using yaml::line_of;
+using yaml::key_name;
 
 class Reader {
  public:
@@ -34,7 +29,7 @@ class Reader {
     if (!n) return;
     if (!n.IsMap()) throw InputError(source_, line_of(n), "'" + name + "' must be a mapping");
     for (const auto& kv : n) {
-      const auto key = key_text(kv.first, source_);
+      const auto key = key_name(kv.first, source_);
       if (!keys.count(key)) {
         std::string known;
         for (const auto& k : keys) known += (known.empty() ? "" : ", ") + k;
@@ -81,7 +76,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   }
   if (!root.IsMap()) throw InputError(src, "expected a mapping with data, model and train sections");
   for (const auto& kv : root) {
-    const auto key = key_text(kv.first, src);
+    const auto key = key_name(kv.first, src);
     if (key != "data" && key != "model" && key != "train")
       throw InputError(src, line_of(kv.first), "unknown section '" + key + "' (known: data, model, train)");
   }

@@ -176,6 +176,8 @@ TEST(LaunchFileErrors, NameTheFileAndLine) {
   EXPECT_EQ(parse_error("processes:\n  - name: a\n    exec: sh\n    argz: [1]\n"),
             "/launch/test.yaml:4: unknown key 'argz' in a process (expected one of: name, exec, args, env, required, "
             "cwd)");
+  EXPECT_EQ(parse_error("processes:\n  - name: a\n    exec: sh\n    {x: 1}: 2\n"),
+            "/launch/test.yaml:4: a key must be a plain name (not empty, a list or a mapping)");
   EXPECT_EQ(parse_error("proceses: []\n"),
             "/launch/test.yaml:1: unknown key 'proceses' in the launch file (expected one of: description, "
             "requires_data, processes)");

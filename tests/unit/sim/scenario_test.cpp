@@ -86,6 +86,7 @@ TEST(Scenario, ErrorsNameTheFileAndLine) {
   };
   const Case cases[] = {
       {"subjects:\n  walker:\n    bvh: a.bvh\n    loops: true\n", "s.yaml:4: unknown key 'loops' in subject 'walker'"},
+      {"? [subjects]\n: 1\n", "s.yaml:1: a key must be a plain name"},
       {"subjects:\n  walker: {bvh: a.bvh}\nevent:\n  - {}\n", "s.yaml:3: unknown key 'event'"},
       {"subjects:\n  walker: {loop: true}\n", "s.yaml:2: subject 'walker' needs exactly one of 'bvh'"},
       {"subjects:\n  walker: {bvh: a.bvh, h36m: b.txt}\n", "s.yaml:2: subject 'walker' needs exactly one of"},
