@@ -267,7 +267,7 @@ int main(int argc, char** argv) {
       }
       now = Clock::now();
       if (now >= next_status) {
-        tracker.expire(now);
+        for (const auto& subject : tracker.expire(now)) pub.forget(transport::prediction_topic(subject));
         publish_status(now);
         next_status = now + status_period;
       }

@@ -164,6 +164,13 @@ void Publisher::stamp(std::string_view topic, msgs::Header& header) {
   *header.mutable_publish_time() = now_timestamp();
 }
 
+void Publisher::forget(std::string_view topic) {
+  auto it = impl_->sequences.find(topic);
+  if (it != impl_->sequences.end()) impl_->sequences.erase(it);
+}
+
+std::size_t Publisher::topics_stamped() const { return impl_->sequences.size(); }
+
 void Publisher::publish(std::string_view topic, const google::protobuf::Message& message) {
   const std::optional<Topic> parsed = parse_topic(topic);
   if (!parsed)

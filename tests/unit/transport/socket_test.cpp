@@ -222,6 +222,21 @@ TEST(Socket, StampNumbersMessagesPerTopic) {
   EXPECT_GT(h.publish_time().seconds(), 1'700'000'000);
 }
 
+TEST(Socket, ForgottenTopicsFreeTheirCounterAndRestartAtOne) {
+  Context context;
+  Publisher sut(context, "node");
+  msgs::Header h;
+  for (int i = 0; i < 1000; ++i) sut.stamp("prediction/S" + std::to_string(i), h);
+  sut.stamp("prediction/S0", h);
+  EXPECT_EQ(h.sequence(), 2u);
+  EXPECT_EQ(sut.topics_stamped(), 1000u);
+  for (int i = 0; i < 1000; ++i) sut.forget("prediction/S" + std::to_string(i));
+  sut.forget("prediction/never-stamped");
+  EXPECT_EQ(sut.topics_stamped(), 0u);
+  sut.stamp("prediction/S0", h);
+  EXPECT_EQ(h.sequence(), 1u);
+}
+
 // With nobody reading, a PUB/SUB pair over inproc queues at most about SNDHWM + RCVHWM
 // messages; the rest are dropped, and publishing never blocks.
 TEST(Socket, HighWaterMarksBoundTheQueue) {

@@ -116,6 +116,13 @@ class Publisher {
   /// Sets header.publisher_id, header.sequence (the next one for `topic`: 1, 2, ...) and
   /// header.publish_time (now, system clock). Leaves subject_id and capture_time alone.
   void stamp(std::string_view topic, msgs::Header& header);
+  /// Drops the sequence counter of a topic that will not be published again soon (a subject
+  /// the node dropped), so that a stream of short-lived subjects costs no memory for good.
+  /// If the topic comes back its sequence starts again at 1, which receivers count as a
+  /// restart of the publisher (topic_stats.hpp), not as a fault.
+  void forget(std::string_view topic);
+  /// Topics with a sequence counter (stamped and not forgotten).
+  std::size_t topics_stamped() const;
 
   /// Sends [topic][type name][payload]. Throws std::invalid_argument when the topic is
   /// malformed or does not carry this message type, std::length_error when the payload
