@@ -12,9 +12,10 @@
 // Usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S]
 //                   [--capacity N,N,...] [--skip-e2e] [--threads T] [--compute-only]
 //                   [--windows N] [--instrument naive|incremental|eigen]
+// --instrument P runs only path P of figure 1 (for a profiler: callgrind or perf).
 // Wall-clock figures move with the load of a shared machine; instruction counts do not:
-//   valgrind --tool=callgrind --collect-atstart=no build/bin/bench_node --compute-only \
-//            --windows 50 --instrument naive      (then eigen; divide the Ir total by 50)
+//   valgrind --tool=callgrind --collect-atstart=no build/bin/bench_node --compute-only
+//            --windows 50 --instrument naive   (then eigen; divide the Ir total by 50)
 // collects only inside the chosen path's calls (callgrind client requests, no-ops natively).
 #include <algorithm>
 #include <chrono>
@@ -85,7 +86,11 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
 
 // ---- 1. compute per window ------------------------------------------------------------
 
-std::string g_instrument;  // --instrument: the path whose calls callgrind collects
+std::string g_instrument;  // --instrument: the only path run, and the one callgrind collects
+
+/// Whether path `name` runs: all of them, or only the instrumented one (a profiler then sees
+/// nothing else, callgrind or perf alike).
+bool runs(const char* name) { return g_instrument.empty() || g_instrument == name; }
 
 /// Collection on for the calls of path `name` when it is the instrumented one.
 struct Collect {
@@ -125,40 +130,45 @@ void bench_compute(const std::string& label, const fs::path& dir, const kinemati
   }
   for (int w = 0; w < windows; ++w) {
     const int first = f;
+    f += m;
     // naive: the history buffer, then the encoder over all of it.
     auto t = Clock::now();
-    for (int k = 0; k < m; ++k) {
-      history.conservativeResize(std::min<Eigen::Index>(history.rows() + 1, info.config.history), Eigen::NoChange);
-      if (history.rows() == info.config.history) {
-        kinematics::PoseSequence shifted = history.bottomRows(history.rows() - 1);
-        history.topRows(history.rows() - 1) = shifted;
+    if (runs("naive")) {
+      for (int k = 0; k < m; ++k) {
+        history.conservativeResize(std::min<Eigen::Index>(history.rows() + 1, info.config.history), Eigen::NoChange);
+        if (history.rows() == info.config.history) {
+          kinematics::PoseSequence shifted = history.bottomRows(history.rows() - 1);
+          history.topRows(history.rows() - 1) = shifted;
+        }
+        history.row(history.rows() - 1) = frame(first + k).transpose();
       }
-      history.row(history.rows() - 1) = frame(first + k).transpose();
-    }
-    {
       Collect c("naive");
       auto out_naive = model->rollout(history, b, m);
+      naive.push_back(us_since(t));
     }
-    naive.push_back(us_since(t));
-    t = Clock::now();
-    {
+    if (runs("incremental")) {
+      t = Clock::now();
       Collect c("incremental");
       for (int k = 0; k < m; ++k) torch_path->observe(*ts, frame(first + k));
       auto out_inc = torch_path->rollout(*ts, b, m);
+      incremental.push_back(us_since(t));
     }
-    incremental.push_back(us_since(t));
-    t = Clock::now();
-    {
+    if (runs("eigen")) {
+      t = Clock::now();
       Collect c("eigen");
       for (int k = 0; k < m; ++k) eigen_path->observe(*es, frame(first + k));
       auto out_eigen = eigen_path->rollout(*es, b, m);
+      eigen.push_back(us_since(t));
     }
-    eigen.push_back(us_since(t));
-    f += m;
   }
   const auto pn = percentiles(naive), pi = percentiles(incremental), pe = percentiles(eigen);
   std::printf("  %-18s canonicalise=%-5s history=%d hidden=%d  (%d windows)\n", label.c_str(),
               info.config.canonicalise ? "true" : "false", info.config.history, info.config.hidden, windows);
+  if (!g_instrument.empty()) {  // one path: no ratios, no encoder timings
+    const auto& only = g_instrument == "naive" ? pn : g_instrument == "incremental" ? pi : pe;
+    std::printf("    %-44s p50 %8.1f us  p99 %8.1f us\n", g_instrument.c_str(), only.p50, only.p99);
+    return;
+  }
   std::printf("    %-44s p50 %8.1f us  p99 %8.1f us\n", "naive libtorch (encoder over history)", pn.p50, pn.p99);
   std::printf("    %-44s p50 %8.1f us  p99 %8.1f us  (%.1fx)\n", "incremental libtorch (observe/rollout)", pi.p50,
               pi.p99, pn.p50 / pi.p50);

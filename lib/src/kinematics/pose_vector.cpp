@@ -169,17 +169,18 @@ std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence
 }
 
 void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse) {
-  std::vector<Eigen::Matrix3d> R(references.size());
-  for (std::size_t j = 0; j < references.size(); ++j) R[j] = expmap_to_matrix(references[j]);
-  relative_to_references(rows, R, inverse);
+  std::vector<Eigen::Quaterniond> q(references.size());
+  for (std::size_t j = 0; j < references.size(); ++j) q[j] = expmap_to_quaternion(references[j]);
+  relative_to_references(rows, q, inverse);
 }
 
-void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Matrix3d>& R, bool inverse) {
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Quaterniond>& references, bool inverse) {
   for (Eigen::Index f = 0; f < rows.rows(); ++f)
-    for (std::size_t j = 0; j < R.size(); ++j) {
+    for (std::size_t j = 0; j < references.size(); ++j) {
       auto r = rows.row(f).segment<3>(rotation_index(static_cast<int>(j)));
-      const Eigen::Matrix3d M = expmap_to_matrix(r.transpose());
-      r = matrix_to_expmap(inverse ? Eigen::Matrix3d(R[j] * M) : Eigen::Matrix3d(R[j].transpose() * M)).transpose();
+      const Eigen::Quaterniond q = expmap_to_quaternion(r.transpose());
+      // R_j^T R is the conjugate's product (unit quaternions); R_j R back.
+      r = quaternion_to_expmap(inverse ? references[j] * q : references[j].conjugate() * q).transpose();
     }
 }
 

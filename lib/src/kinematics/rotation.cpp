@@ -91,14 +91,15 @@ Eigen::Quaterniond expmap_to_quaternion(const Eigen::Vector3d& expmap) {
   return Eigen::Quaterniond(std::cos(0.5 * theta), v.x(), v.y(), v.z());
 }
 
-Eigen::Vector3d quaternion_to_expmap(const Eigen::Quaterniond& q_in) {
-  Eigen::Quaterniond q = q_in.normalized();
-  if (q.w() < 0) q.coeffs() = -q.coeffs();  // same rotation, angle in [0, pi]
-  const Eigen::Vector3d v = q.vec();
+Eigen::Vector3d quaternion_to_expmap(const Eigen::Quaterniond& q) {
+  // Both branches are invariant to the quaternion's scale (atan2 and the ratios), so it is not
+  // normalised first: this runs for every joint of every frame on the node's hot path.
+  const double sign = q.w() < 0 ? -1.0 : 1.0;  // same rotation, angle in [0, pi]
+  const Eigen::Vector3d v = sign * q.vec();
+  const double w = sign * q.w();
   const double s = v.norm();
-  if (s < 1e-12) return 2.0 * v / q.w();
-  const double angle = 2.0 * std::atan2(s, q.w());
-  return v * (angle / s);
+  if (s < 1e-12 * std::abs(w)) return 2.0 * v / w;
+  return v * (2.0 * std::atan2(s, w) / s);
 }
 
 Eigen::Quaterniond matrix_to_quaternion(const Eigen::Matrix3d& R) {

@@ -236,17 +236,17 @@ torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const 
 }
 
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
-                        kinematics::CanonicalFrame* frame, const std::vector<Eigen::Matrix3d>* reference_matrices) {
+                        kinematics::CanonicalFrame* frame, const std::vector<Eigen::Quaterniond>* reference_quaternions) {
   PoseSequence rows = info.config.canonicalise ? kinematics::to_local(info.skeleton, poses, reference, frame) : poses;
-  if (reference_matrices) kinematics::relative_to_references(rows, *reference_matrices, false);
+  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, false);
   else if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
   return rows;
 }
 
 PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
-                        const std::vector<Eigen::Matrix3d>* reference_matrices) {
-  if (reference_matrices) kinematics::relative_to_references(rows, *reference_matrices, true);
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions) {
+  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, true);
   else if (!info.normalisation.rotation_references.empty())
     kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
   return info.config.canonicalise ? kinematics::from_local(info.skeleton, rows, frame) : rows;

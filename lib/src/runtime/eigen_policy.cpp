@@ -52,20 +52,29 @@ struct Gru {
   /// h <- GRU(x, h) for every column. gi, gh: scratch.
   template <typename X>
   void step(const X& x, MatF& h, MatF& gi, MatF& gh) const {
-    product(gi, w_ih, x);
-    gi.colwise() += b_ih;
+    project(x, gi);
     gates(gi, h, gh);
   }
 
-  /// h <- GRU given the input projection gi = W_ih x + b_ih (3H x B).
-  void gates(const MatF& gi, MatF& h, MatF& gh) const {
+  /// gi = W_ih x + b_ih. For the inputs of several time steps at once (one column each) this
+  /// is one matrix-matrix product: W_ih is read once, not once per step.
+  template <typename X>
+  void project(const X& x, MatF& gi) const {
+    product(gi, w_ih, x);
+    gi.colwise() += b_ih;
+  }
+
+  /// h <- GRU given the input projection gi = W_ih x + b_ih (3H x B), which it overwrites:
+  /// the gates are computed in place, with no temporaries on the per-frame path.
+  void gates(MatF& gi, MatF& h, MatF& gh) const {
     const int H = hidden;
     product(gh, w_hh, h);
     gh.colwise() += b_hh;
-    const Eigen::ArrayXXf r = (gi.topRows(H) + gh.topRows(H)).array().logistic();
-    const Eigen::ArrayXXf z = (gi.middleRows(H, H) + gh.middleRows(H, H)).array().logistic();
-    const Eigen::ArrayXXf n = (gi.bottomRows(H).array() + r * gh.bottomRows(H).array()).tanh();
-    h.array() = (1.0f - z) * n + z * h.array();
+    auto rz = gi.topRows(2 * H).array();  // r, z = sigmoid(W_i x + b_i + W_h h + b_h)
+    rz = (rz + gh.topRows(2 * H).array()).logistic();
+    auto n = gi.bottomRows(H).array();  // n = tanh(W_in x + b_in + r * (W_hn h + b_hn))
+    n = (n + rz.topRows(H) * gh.bottomRows(H).array()).tanh();
+    h.array() = (1.0f - rz.bottomRows(H)) * n + rz.bottomRows(H) * h.array();
   }
 };
 
@@ -105,7 +114,11 @@ class EigenPredictor final : public Predictor {
     std_ = n.std;
     vstd_ = n.velocity_std;
     mask_ = VecF::Ones(D_);
-    for (const auto& r : n.rotation_references) references_.push_back(kinematics::expmap_to_matrix(r));
+    if (decoder_.w_ih.cols() != 2 * D_ + info_.config.latent)
+      throw std::invalid_argument("eigen policy: the decoder's input is not [pose ; velocity ; b]");
+    decoder_motion_w_ = decoder_.w_ih.leftCols(2 * D_);
+    decoder_style_w_ = decoder_.w_ih.rightCols(info_.config.latent);
+    for (const auto& r : n.rotation_references) references_.push_back(kinematics::expmap_to_quaternion(r));
     if (info_.config.canonicalise) {
       const auto t = kinematics::trajectory_dims(info_.skeleton);
       auto index = [&](int k) { return static_cast<int>(std::find(dims_.begin(), dims_.end(), k) - dims_.begin()); };
@@ -257,7 +270,8 @@ class EigenPredictor final : public Predictor {
   }
   VecF velocity_features(const VecF& prev, const VecF& cur) const { return local_delta(prev, cur).cwiseQuotient(vstd_); }
 
-  void features_into(const MatF& pose, const MatF& velocity, MatF& x) const {  // pose, velocity: D x B
+  template <typename Out>
+  void features_into(const MatF& pose, const MatF& velocity, Out&& x) const {  // pose, velocity: D x B
     x.topRows(D_) = ((pose.array().colwise() - mean_.array()).colwise() / std_.array()).colwise() * mask_.array();
     x.middleRows(D_, D_) = velocity.array().colwise() / vstd_.array();
   }
@@ -268,13 +282,32 @@ class EigenPredictor final : public Predictor {
     for (const auto* s : states) steps = std::max(steps, s->pending.size());
     if (steps == 0) return;
     const int B = static_cast<int>(states.size()), H = encoder_.hidden;
-    MatF x = MatF::Zero(2 * D_, B), h(H, B), gi, gh;
+    // Every pending frame's input projection in one product; only the recurrent part is
+    // sequential.
+    std::vector<Eigen::Index> first(B);
+    Eigen::Index total = 0;
+    for (int i = 0; i < B; ++i) {
+      first[i] = total;
+      total += static_cast<Eigen::Index>(states[i]->pending.size());
+    }
+    MatF x(2 * D_, total), projected;
+    for (int i = 0; i < B; ++i)
+      for (std::size_t t = 0; t < states[i]->pending.size(); ++t) x.col(first[i] + t) = states[i]->pending[t];
+    encoder_.project(x, projected);
+    MatF h(H, B), gi = MatF::Zero(3 * H, B), gh;
     for (int i = 0; i < B; ++i) h.col(i) = states[i]->h;
     for (std::size_t t = 0; t < steps; ++t) {
-      for (int i = 0; i < B; ++i)
-        if (t < states[i]->pending.size()) x.col(i) = states[i]->pending[t];
+      bool all = true;
+      for (int i = 0; i < B; ++i) {
+        if (t < states[i]->pending.size()) gi.col(i) = projected.col(first[i] + t);
+        else all = false;
+      }
+      if (all) {
+        encoder_.gates(gi, h, gh);
+        continue;
+      }
       const MatF before = h;
-      encoder_.step(x, h, gi, gh);
+      encoder_.gates(gi, h, gh);
       for (int i = 0; i < B; ++i)
         if (t >= states[i]->pending.size()) h.col(i) = before.col(i);
     }
@@ -296,24 +329,30 @@ class EigenPredictor final : public Predictor {
       flush_pending(batch);
     }
     // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.
-    MatF h(H, B), gi, gh, x(2 * D_ + Z, B);
+    MatF h(H, B), gi, gh, x(2 * D_, B), styles_in(Z, B), style_part;
     MatF pose(D_, B), velocity(D_, B);
     for (int i = 0; i < B; ++i) {
       const auto& s = static_cast<const EigenState&>(*states[lo + i]);
       pose.col(i) = s.modelled;
       velocity.col(i) = s.velocity;
-      x.col(i).tail(Z) = *styles[lo + i];
+      styles_in.col(i) = *styles[lo + i];
+      h.col(i) = s.h;
     }
-    for (int i = 0; i < B; ++i) h.col(i) = static_cast<const EigenState&>(*states[lo + i]).h;
+    // The decoder reads [pose ; velocity ; b]; b is the same for every step of the rollout, so
+    // its part of the input projection (with the bias) is computed once.
+    product(style_part, decoder_style_w_, styles_in);
+    style_part.colwise() += decoder_.b_ih;
     std::vector<MatF> generated;  // frames of D x B
     generated.reserve(frames);
-    MatF hd, head_out(D_, B), xe(2 * D_, B);
+    MatF hd, head_out(D_, B), xe(2 * D_, m * B), projected;
     for (int done = 0; done < frames; done += m) {
       hd = h;
       const MatF window_start = pose;
       for (int k = 0; k < m; ++k) {
         features_into(pose, velocity, x);
-        decoder_.step(x, hd, gi, gh);
+        product(gi, decoder_motion_w_, x);
+        gi += style_part;
+        decoder_.gates(gi, hd, gh);
         product(head_out, head_w_, hd);
         head_out.colwise() += head_b_;
         velocity = head_out.array().colwise() * vstd_.array();
@@ -326,14 +365,19 @@ class EigenPredictor final : public Predictor {
         }
         generated.push_back(pose);
       }
-      if (done + m < frames) {  // feed the window back into the encoder
+      if (done + m < frames) {  // feed the window back into the encoder, projected at once
         for (int k = 0; k < m; ++k) {
           const MatF& cur = generated[done + k];
           const MatF& prev = k > 0 ? generated[done + k - 1] : window_start;
           MatF v = cur - prev;
           if (local()) rotate_horizontal(v, VecF(-prev.row(th_).transpose()));
-          features_into(cur, v, xe);
-          encoder_.step(xe, h, gi, gh);
+          auto block = xe.middleCols(k * B, B);
+          features_into(cur, v, block);
+        }
+        encoder_.project(xe, projected);
+        for (int k = 0; k < m; ++k) {
+          gi = projected.middleCols(k * B, B);
+          encoder_.gates(gi, h, gh);
         }
       }
     }
@@ -353,12 +397,13 @@ class EigenPredictor final : public Predictor {
   int threads_;
   Gru encoder_, decoder_, behavior_;
   MatF head_w_, behavior_head_w_;
+  MatF decoder_motion_w_, decoder_style_w_;  // the decoder's W_ih split: [pose ; velocity] | b
   VecF head_b_, behavior_head_b_;
   std::vector<int> dims_;
   int D_ = 0;
   VecF mean_, std_, vstd_;
   VecF mask_;                        // 0 at the trajectory dims of local-motion models
-  std::vector<Eigen::Matrix3d> references_;  // rotation references as matrices (once, not per frame)
+  std::vector<Eigen::Quaterniond> references_;  // rotation references, converted once, not per frame
   int tf_ = -1, ts_ = -1, th_ = -1;  // their modelled indices (forward, side, heading)
 };
 

@@ -81,8 +81,11 @@ TEST(LocalMotion, FeaturesDoNotDependOnWhereOrWhichWayTheMotionHappens) {
     const Eigen::VectorXd va = local_velocity(t, la.row(f - 1).transpose(), la.row(f).transpose());
     const Eigen::VectorXd vb = local_velocity(t, lb.row(f - 1).transpose(), lb.row(f).transpose());
     EXPECT_EIGEN_NEAR(va, vb, 1e-9);
-    for (int k = 0; k < la.cols(); ++k)
-      if (k != t.forward && k != t.side && k != t.heading) EXPECT_NEAR(la(f, k), lb(f, k), 1e-9) << "dim " << k;
+    for (int k = 0; k < la.cols(); ++k) {
+      if (k != t.forward && k != t.side && k != t.heading) {
+        EXPECT_NEAR(la(f, k), lb(f, k), 1e-9) << "dim " << k;
+      }
+    }
   }
 }
 

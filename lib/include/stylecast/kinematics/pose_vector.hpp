@@ -13,6 +13,7 @@
 // the Euler benchmark alone works on the raw file values. Everything else (FK, messages,
 // models, BVH export) uses this header's convention. Bandai-Namco takes give J = 22: 69 values.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 #include "stylecast/kinematics/skeleton.hpp"
@@ -102,8 +103,9 @@ PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, con
 std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence>& sequences, int joint_count);
 /// r_j -> log(exp(ref_j)^T exp(r_j)) for every joint j of every row, or back with `inverse`.
 void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Vector3d>& references, bool inverse);
-/// The same with the references as rotation matrices (converted once by a caller on a hot path).
-void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Matrix3d>& references, bool inverse);
+/// The same with the references as unit quaternions (converted once by a caller on a hot path):
+/// a quaternion product per joint, cheaper than building and taking the log of a matrix.
+void relative_to_references(PoseSequence& rows, const std::vector<Eigen::Quaterniond>& references, bool inverse);
 
 /// Frame-invariant velocity of local row `cur` after row `prev` (same reference): cur - prev
 /// with the horizontal displacement rotated into prev's heading frame, i.e.

@@ -86,13 +86,13 @@ class MotionModel;
 /// canonicalised to row `reference` (canonicalise), in the local-motion layout (local_motion),
 /// joint rotations relative to the references (when set). `frame` receives the reference's
 /// canonical frame. The trainer, the libtorch path and the Eigen path all convert here.
-/// `reference_matrices`: the rotation references as matrices, when a hot path keeps them.
+/// `reference_quaternions`: the rotation references as quaternions, when a hot path keeps them.
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
                         kinematics::CanonicalFrame* frame,
-                        const std::vector<Eigen::Matrix3d>* reference_matrices = nullptr);
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
 /// Inverse of model_rows: generated rows back to world poses.
 PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
-                        const std::vector<Eigen::Matrix3d>* reference_matrices = nullptr);
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
 
 /// Identity of a skeleton for a model: Skeleton::stable_id with the translation joint's
 /// offset ignored (its position channels replace it; Bandai-Namco files differ there by
