@@ -22,6 +22,7 @@ stylecast_unit_tests(kinematics stylecast_motion)
 stylecast_unit_tests(data stylecast_data)
 stylecast_unit_tests(eval stylecast_eval)
 stylecast_unit_tests(model stylecast_model stylecast_train)
+target_link_libraries(test_model PRIVATE nlohmann_json::nlohmann_json)  # edits model.json in a test
 stylecast_unit_tests(tools stylecast_motion)
 if(TARGET test_tools)
   # The tools tests run build/bin/stylecast and read its --json output.

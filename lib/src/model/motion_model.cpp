@@ -2,7 +2,9 @@
 // One translation unit on purpose: every TU that includes torch costs ~20 s to compile.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -18,6 +20,10 @@ using json = nlohmann::json;
 namespace F = torch::nn::functional;
 
 constexpr int kFormatVersion = 1;
+// Bounds of model.json's sizes (json_config, skeleton_from_json).
+constexpr int kMaxUnits = 2048;     // hidden, behavior_hidden, latent
+constexpr int kMaxFrames = 100000;  // history, window, horizon, demo lengths
+constexpr int kMaxJoints = 10000;
 
 torch::Tensor to_tensor(const Eigen::VectorXf& v) {
   return torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(v.size())}, torch::kFloat32).clone();
@@ -440,14 +446,16 @@ json config_json(const ModelConfig& c) {
 
 ModelConfig json_config(const json& j) {
   ModelConfig c;
-  c.hidden = j.at("hidden").get<int>();
-  c.behavior_hidden = j.at("behavior_hidden").get<int>();
-  c.latent = j.at("latent").get<int>();
-  c.history = j.at("history").get<int>();
-  c.window = j.at("window").get<int>();
-  c.horizon = j.at("horizon").get<int>();
-  c.demo_length = j.at("demo_length").get<int>();
-  c.demo_min = j.at("demo_min").get<int>();
+  // Upper bounds far above any model we train, so that a corrupt file cannot make the loader
+  // allocate networks of terabytes before weights.pt is even read (found by fuzz_model_dir).
+  c.hidden = json_int(j.at("hidden"), "hidden", 1, kMaxUnits);
+  c.behavior_hidden = json_int(j.at("behavior_hidden"), "behavior_hidden", 1, kMaxUnits);
+  c.latent = json_int(j.at("latent"), "latent", 1, kMaxUnits);
+  c.history = json_int(j.at("history"), "history", 2, kMaxFrames);
+  c.window = json_int(j.at("window"), "window", 1, kMaxFrames);
+  c.horizon = json_int(j.at("horizon"), "horizon", 1, kMaxFrames);
+  c.demo_length = json_int(j.at("demo_length"), "demo_length", 2, kMaxFrames);
+  c.demo_min = json_int(j.at("demo_min"), "demo_min", 2, kMaxFrames);
   c.canonicalise = j.at("canonicalise").get<bool>();
   c.drop_global = j.at("drop_global").get<bool>();
   c.local_motion = j.value("local_motion", false);  // absent in the first models
@@ -473,11 +481,35 @@ json skeleton_to_json(const kinematics::Skeleton& s) {
           {"stable_id", std::to_string(s.stable_id())}};
 }
 
+int json_int(const json& j, const std::string& what, int lo, int hi) {
+  const auto fail = [&] {
+    return std::invalid_argument(what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                 "], not " + j.dump());
+  };
+  if (!j.is_number_integer()) throw fail();
+  if (j.is_number_unsigned()) {
+    const auto v = j.get<std::uint64_t>();
+    if (v > static_cast<std::uint64_t>(std::max(hi, 0)) || static_cast<std::int64_t>(v) < lo) throw fail();
+    return static_cast<int>(v);
+  }
+  const auto v = j.get<std::int64_t>();
+  if (v < lo || v > hi) throw fail();
+  return static_cast<int>(v);
+}
+
+std::vector<int> json_ints(const json& j, const std::string& what, int lo, int hi) {
+  if (!j.is_array()) throw std::invalid_argument(what + " must be a list of integers");
+  std::vector<int> out;
+  out.reserve(j.size());
+  for (const auto& v : j) out.push_back(json_int(v, what, lo, hi));
+  return out;
+}
+
 kinematics::Skeleton skeleton_from_json(const json& j) {
   kinematics::Skeleton s;
   for (const auto& joint : j.at("joints")) {
     s.joint_names.push_back(joint.at("name").get<std::string>());
-    s.parents.push_back(joint.at("parent").get<int>());
+    s.parents.push_back(json_int(joint.at("parent"), "a joint's parent", -1, kMaxJoints));
     const auto o = joint.at("offset").get<std::vector<double>>();
     if (o.size() != 3) throw std::invalid_argument("offset of " + s.joint_names.back() + " needs 3 values");
     s.offsets.emplace_back(o[0], o[1], o[2]);
@@ -492,8 +524,8 @@ kinematics::Skeleton skeleton_from_json(const json& j) {
       s.end_sites.emplace_back(std::nullopt);
     }
   }
-  s.translation_joint = j.at("translation_joint").get<int>();
-  s.up_axis = j.at("up_axis").get<int>();
+  s.translation_joint = json_int(j.at("translation_joint"), "translation_joint", 0, kMaxJoints);
+  s.up_axis = json_int(j.at("up_axis"), "up_axis", 0, 2);
   s.length_unit = j.at("length_unit").get<std::string>();
   s.validate();
   return s;
@@ -554,7 +586,7 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
     const json j = json::parse(is);
     if (j.value("format", "") != "stylecast-motion-model")
       throw std::invalid_argument("not a stylecast model (\"format\" is not \"stylecast-motion-model\")");
-    info.format_version = j.at("format_version").get<int>();
+    info.format_version = json_int(j.at("format_version"), "format_version", 0, std::numeric_limits<int>::max());
     if (info.format_version != kFormatVersion)
       throw std::invalid_argument("format version " + std::to_string(info.format_version) + ", this build reads " +
                                   std::to_string(kFormatVersion));
@@ -565,7 +597,7 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
       throw std::invalid_argument("skeleton stable_id does not match its joints (edited or corrupt)");
     info.config = json_config(j.at("config"));
     const auto& n = j.at("normalisation");
-    info.normalisation.dims = n.at("dims").get<std::vector<int>>();
+    info.normalisation.dims = json_ints(n.at("dims"), "normalisation.dims", 0, std::numeric_limits<int>::max());
     info.normalisation.mean = json_vec(n.at("mean"));
     info.normalisation.std = json_vec(n.at("std"));
     info.normalisation.velocity_std = json_vec(n.at("velocity_std"));

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -204,15 +205,16 @@ StyleClassifier StyleClassifier::load(const std::filesystem::path& dir) {
     const json j = json::parse(is);
     if (j.value("format", "") != "stylecast-style-classifier")
       throw std::invalid_argument("not a stylecast style classifier (\"format\" is not \"stylecast-style-classifier\")");
-    if (j.at("format_version").get<int>() != kFormatVersion)
-      throw std::invalid_argument("format version " + std::to_string(j.at("format_version").get<int>()) +
-                                  ", this build reads " + std::to_string(kFormatVersion));
+    const int version = model::json_int(j.at("format_version"), "format_version", 0, std::numeric_limits<int>::max());
+    if (version != kFormatVersion)
+      throw std::invalid_argument("format version " + std::to_string(version) + ", this build reads " +
+                                  std::to_string(kFormatVersion));
     impl->skeleton = model::skeleton_from_json(j.at("skeleton"));
     impl->labels = j.at("labels").get<std::vector<std::string>>();
-    impl->clip_frames = j.at("clip_frames").get<int>();
-    impl->channels = j.at("channels").get<int>();
-    impl->pose_dims = j.at("pose_dims").get<std::vector<int>>();
-    impl->velocity_dims = j.at("velocity_dims").get<std::vector<int>>();
+    impl->clip_frames = model::json_int(j.at("clip_frames"), "clip_frames", 2, 100000);
+    impl->channels = model::json_int(j.at("channels"), "channels", 1, 2048);
+    impl->pose_dims = model::json_ints(j.at("pose_dims"), "pose_dims", 0, std::numeric_limits<int>::max());
+    impl->velocity_dims = model::json_ints(j.at("velocity_dims"), "velocity_dims", 0, std::numeric_limits<int>::max());
     impl->mean = json_vec(j.at("mean"));
     impl->std = json_vec(j.at("std"));
     for (const auto& r : j.at("rotation_references")) {

@@ -1,6 +1,8 @@
 // MotionModel and its trainer on small synthetic data (no data files needed, seconds).
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -205,6 +207,41 @@ TEST(MotionModel, WrongSkeletonAndCorruptFilesNameTheFile) {
     EXPECT_NE(e.message().find("shape"), std::string::npos) << e.what();
   }
   EXPECT_THROW(MotionModel::load(dir / "absent"), InputError);
+}
+
+// Integers of model.json out of range or not integers (found by fuzz_model_dir): a double
+// beyond int's range was undefined behaviour in the conversion, and a huge size made the
+// loader allocate networks of terabytes before reading weights.pt.
+TEST(MotionModel, OutOfRangeSizesInTheMetadataAreInputErrorsBeforeAnyAllocation) {
+  const fs::path dir = fresh_dir("sizes");
+  MotionModel(small_info(false)).save(dir);
+  std::string text;
+  {
+    std::ifstream is(dir / "model.json");
+    text.assign((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  }
+  const auto metadata = nlohmann::json::parse(text);
+  const struct {
+    const char* key;
+    nlohmann::json value;
+    const char* expected;
+  } cases[] = {{"hidden", 1e300, "hidden must be an integer"},
+               {"hidden", 1000000, "hidden must be an integer in [1, 2048]"},
+               {"latent", -3, "latent must be an integer"},
+               {"window", "10", "window must be an integer"},
+               {"history", 18446744073709551615ull, "history must be an integer"}};
+  for (const auto& c : cases) {
+    auto edited = metadata;
+    edited["config"][c.key] = c.value;
+    std::ofstream(dir / "model.json", std::ios::trunc) << edited.dump();
+    try {
+      MotionModel::load(dir);
+      ADD_FAILURE() << "expected InputError for " << c.key << " = " << c.value.dump();
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), (dir / "model.json").string()) << e.what();
+      EXPECT_NE(e.message().find(c.expected), std::string::npos) << e.what();
+    }
+  }
 }
 
 class TrainedModel : public ::testing::Test {
