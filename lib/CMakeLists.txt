@@ -32,8 +32,11 @@ stylecast_area(stylecast_render DIRS render DEPS stylecast_motion PRIVATE_DEPS P
 
 # The motion model (behavior encoder, policy, model directory) and its trainer. libtorch is a
 # private dependency: the public headers of both areas are free of torch.
+# zlib: weights.pt's ZIP structure and CRCs are checked before libtorch reads it (weights_archive.hpp).
 find_package(Torch REQUIRED)
-stylecast_area(stylecast_model DIRS model DEPS stylecast_data PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+find_package(ZLIB REQUIRED)
+stylecast_area(stylecast_model DIRS model DEPS stylecast_data
+               PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ZLIB::ZLIB)
 stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval PRIVATE_DEPS ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
 # The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log.
 # runtime/eigen_policy.cpp has Eigen route its float matrix products to BLAS (EIGEN_USE_BLAS):

@@ -11,6 +11,7 @@
 
 #include "model_impl.hpp"
 #include "model_json.hpp"
+#include "weights_archive.hpp"
 #include "stylecast/common/error.hpp"
 
 namespace stylecast::model {
@@ -617,6 +618,7 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
   auto impl = std::make_unique<Impl>(std::move(info), 1);
   impl->source = dir;
   if (!std::filesystem::exists(weights_path)) throw InputError(weights_path.string(), "weights file not found");
+  check_weights_archive(weights_path);
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(weights_path.string());

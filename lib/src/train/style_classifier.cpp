@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "../model/model_json.hpp"
+#include "../model/weights_archive.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/train/trainer.hpp"
@@ -239,6 +240,7 @@ StyleClassifier StyleClassifier::load(const std::filesystem::path& dir) {
     throw InputError(json_path.string(), std::string("invalid classifier metadata: ") + e.what());
   }
   impl->build();
+  model::check_weights_archive(weights_path);
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(weights_path.string());

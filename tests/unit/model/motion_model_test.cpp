@@ -209,6 +209,45 @@ TEST(MotionModel, WrongSkeletonAndCorruptFilesNameTheFile) {
   EXPECT_THROW(MotionModel::load(dir / "absent"), InputError);
 }
 
+// weights.pt is checked (ZIP structure, every entry's CRC-32) before libtorch reads it: a
+// corrupt pickle made libtorch reserve 4 GB (found by fuzz_model_weights). Any one changed
+// byte inside an entry, a truncated file and a file that is no archive are InputErrors.
+TEST(MotionModel, DamagedWeightsAreRefusedBeforeLibtorchReadsThem) {
+  const fs::path dir = fresh_dir("damaged");
+  MotionModel(small_info(false)).save(dir);
+  std::string good;
+  {
+    std::ifstream is(dir / "weights.pt", std::ios::binary);
+    good.assign((std::istreambuf_iterator<char>(is)), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(good.size(), 1000u);
+  auto expect_refused = [&](const std::string& bytes, const std::string& expected, const std::string& what) {
+    std::ofstream(dir / "weights.pt", std::ios::binary | std::ios::trunc) << bytes;
+    try {
+      MotionModel::load(dir);
+      ADD_FAILURE() << what << ": loaded";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.source(), (dir / "weights.pt").string()) << what;
+      EXPECT_NE(e.message().find(expected), std::string::npos) << what << ": " << e.what();
+    }
+  };
+  // A byte in the middle of the data.pkl entry (the pickle libtorch's reader trusts).
+  const auto pkl = good.find("data.pkl");
+  ASSERT_NE(pkl, std::string::npos);
+  std::string flipped = good;
+  flipped[pkl + 8 + 30 + 10] ^= 0x40;  // past the local header's name, inside the content
+  expect_refused(flipped, "", "a flipped byte after data.pkl's name");
+  for (std::size_t at : {good.size() / 3, good.size() / 2}) {
+    std::string damaged = good;
+    damaged[at] ^= 0x01;
+    expect_refused(damaged, "corrupt weights", "one bit flipped at " + std::to_string(at));
+  }
+  expect_refused(good.substr(0, good.size() - 30), "end of central directory", "truncated");
+  expect_refused("not a torch archive", "corrupt weights", "text");
+  std::ofstream(dir / "weights.pt", std::ios::binary | std::ios::trunc) << good;
+  EXPECT_NO_THROW(MotionModel::load(dir));
+}
+
 // Integers of model.json out of range or not integers (found by fuzz_model_dir): a double
 // beyond int's range was undefined behaviour in the conversion, and a huge size made the
 // loader allocate networks of terabytes before reading weights.pt.
