@@ -173,6 +173,20 @@ std::string body_text(const msgs::NodeStatus& m, const SummaryOptions& o) {
   }
   if (shown < m.subjects_size()) out += printf_string("  ... %d more subjects\n", m.subjects_size() - shown);
   if (m.unattributed_rejected_size() > 0) out += "  unattributed rejected: " + rejects_text(m.unattributed_rejected()) + "\n";
+  if (m.has_auth()) {  // a node with CURVE on: who its authenticator let in and whom it refused
+    const msgs::AuthStatus& a = m.auth();
+    const std::string subscribers_allowed =
+        a.allowed_subscribers() > 0 ? printf_string("%u allowed", a.allowed_subscribers()) : "any CURVE client";
+    out += printf_string("  auth: publishers %llu accepted, %llu rejected (%u allowed)  subscribers %llu accepted, "
+                         "%llu rejected (",
+                         ull(a.publishers_accepted()), ull(a.publishers_rejected()), a.allowed_publishers(),
+                         ull(a.subscribers_accepted()), ull(a.subscribers_rejected())) +
+           subscribers_allowed + ")\n";
+    if (!a.last_rejected_key().empty() || !a.last_rejected_reason().empty())
+      out += "  last rejected: key " + printable_wire_text(a.last_rejected_key(), 64) + " from " +
+             printable_wire_text(a.last_rejected_address(), 64) + ": " + printable_wire_text(a.last_rejected_reason(), 120) +
+             "\n";
+  }
   return out;
 }
 

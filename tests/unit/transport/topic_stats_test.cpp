@@ -435,6 +435,32 @@ TEST(MessageSummary, PredictedWindowShowsFramesJointsModelAndStyle) {
   EXPECT_LT(text.size(), 1000u) << text;
 }
 
+TEST(MessageSummary, NodeStatusShowsTheAuthenticatorsCountsAndLastRefusal) {
+  msgs::NodeStatus st;
+  *st.mutable_header() = header(7, "node-1");
+  st.set_model_id("bandai-locomotion@1");
+  const std::string plain = summarize(Envelope{Topic{TopicKind::kStatus, "node-1"}, st});
+  EXPECT_EQ(plain.find("auth:"), std::string::npos) << "no auth line without CURVE:\n" << plain;
+
+  msgs::AuthStatus& a = *st.mutable_auth();
+  a.set_publishers_accepted(2);
+  a.set_publishers_rejected(5);
+  a.set_allowed_publishers(1);
+  a.set_subscribers_accepted(3);
+  a.set_last_rejected_key("rq:rM>}U?@Lns47E1%kR.o@n%FcmmsL/@{H8]yf7");
+  a.set_last_rejected_address("127.0.0.1");
+  a.set_last_rejected_reason("key not in the publishers' allow-list");
+  const std::string text = summarize(Envelope{Topic{TopicKind::kStatus, "node-1"}, st});
+  EXPECT_NE(text.find("  auth: publishers 2 accepted, 5 rejected (1 allowed)  subscribers 3 accepted, 0 rejected "
+                      "(any CURVE client)\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("  last rejected: key rq:rM>}U?@Lns47E1%kR.o@n%FcmmsL/@{H8]yf7 from 127.0.0.1: key not in the "
+                      "publishers' allow-list\n"),
+            std::string::npos)
+      << text;
+}
+
 TEST(MessageSummary, RejectedMessageIsOneLineWithTheReason) {
   EXPECT_EQ(summarize(DecodeFailure{DecodeError::kUnparsable, "pose/S1", "pose/S1: not a PoseFrame"}),
             "pose/S1  REJECTED unparsable: pose/S1: not a PoseFrame");
