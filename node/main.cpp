@@ -1,7 +1,5 @@
 // stylecast-node: the receive loop. Decoding, per-subject state and windows are
 // stylecast_runtime (SubjectTracker); this file does sockets, scheduling, signals, the log.
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +8,7 @@
 
 #include "config.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/common/stop_signal.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/log.hpp"
@@ -19,17 +18,6 @@
 #include "stylecast/transport/time.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void request_stop(int) { g_stop.store(true); }
-
-void install_signal_handlers() {
-  struct sigaction action {};
-  action.sa_handler = request_stop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
 
 void write_endpoint_file(const std::string& path, const std::string& endpoint) {
   const std::string tmp = path + ".tmp";
@@ -90,7 +78,7 @@ int main(int argc, char** argv) {
     std::cerr << "stylecast-node: error: " << e.what() << "\n";
     return 2;
   }
-  install_signal_handlers();
+  stylecast::install_stop_handlers();
 
   std::unique_ptr<runtime::Predictor> predictor;
   runtime::StyleLibrary library;
@@ -237,7 +225,7 @@ int main(int argc, char** argv) {
     const auto status_period = std::chrono::duration_cast<Clock::duration>(
         std::chrono::duration<double>(cfg.status_period_s));
     auto next_status = Clock::now() + status_period;
-    while (!g_stop.load()) {
+    while (!stylecast::stop_requested().load()) {
       auto now = Clock::now();
       const auto wait = std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(next_status - now),
                                    std::chrono::milliseconds(0), std::chrono::milliseconds(20));

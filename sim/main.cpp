@@ -3,8 +3,6 @@
 // the replay itself is stylecast_sim_core.
 #include <CLI/CLI.hpp>
 
-#include <atomic>
-#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -14,23 +12,11 @@
 #include "scenario.hpp"
 #include "simulator.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/common/stop_signal.hpp"
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
-
-extern "C" void request_stop(int) { g_stop.store(true); }
-
-void install_signal_handlers() {
-  struct sigaction action {};
-  action.sa_handler = request_stop;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
 
 constexpr const char* kDescription =
     "stylecast-sim: replays motion-capture takes as live pose streams over ZeroMQ.\n"
@@ -79,7 +65,7 @@ constexpr const char* kFooter =
 int main(int argc, char** argv) {
   using namespace stylecast;
   // First thing: a stop request while the takes load still ends the run cleanly (exit 0).
-  install_signal_handlers();
+  stylecast::install_stop_handlers();
 
   CLI::App app{kDescription, "stylecast-sim"};
   app.footer(kFooter);
@@ -252,7 +238,7 @@ int main(int argc, char** argv) {
     }
 
     sim::Simulator simulator(std::move(options), std::cerr);
-    simulator.run(g_stop);
+    simulator.run(stylecast::stop_requested());
     return 0;
   } catch (const InputError& e) {
     std::cerr << "stylecast-sim: " << e.what() << "\n";
