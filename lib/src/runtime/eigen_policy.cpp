@@ -296,18 +296,17 @@ class EigenPredictor final : public Predictor {
     encoder_.project(x, projected);
     MatF h(H, B), gi = MatF::Zero(3 * H, B), gh;
     for (int i = 0; i < B; ++i) h.col(i) = states[i]->h;
+    MatF before;
     for (std::size_t t = 0; t < steps; ++t) {
-      bool all = true;
+      // States with fewer pending frames than the longest keep their h from here on.
+      bool partial = false;
       for (int i = 0; i < B; ++i) {
         if (t < states[i]->pending.size()) gi.col(i) = projected.col(first[i] + t);
-        else all = false;
+        else partial = true;
       }
-      if (all) {
-        encoder_.gates(gi, h, gh);
-        continue;
-      }
-      const MatF before = h;
+      if (partial) before = h;
       encoder_.gates(gi, h, gh);
+      if (!partial) continue;
       for (int i = 0; i < B; ++i)
         if (t >= states[i]->pending.size()) h.col(i) = before.col(i);
     }
