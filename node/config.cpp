@@ -115,6 +115,8 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "allow-subscribers", c.allow_subscribers, known);
     read(path, root, "max-subjects", c.max_subjects, known);
     read(path, root, "pub-hwm", c.pub_hwm, known);
+    read(path, root, "adapt-steps", c.adapt_steps, known);
+    read(path, root, "max-adapted", c.max_adapted, known);
   } catch (const YAML::Exception& e) {
     throw InputError(path, yaml::error_line(e), e.msg);
   }
@@ -143,8 +145,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   std::string config_file;
   std::vector<std::string> sub;
   std::optional<std::string> pub, endpoint_file, model, name, style_library, backend;
-  std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm;
-  std::optional<std::size_t> max_bytes, max_subjects;
+  std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm, adapt_steps;
+  std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
   std::optional<double> timeout, status_period, log_period;
   std::vector<std::string> subjects;
   bool quiet = false;
@@ -188,6 +190,15 @@ ParsedArgs parse_args(int argc, char** argv) {
                  "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
                  "the memory it costs (default 1000)")
       ->check(CLI::Range(1, 1000000));
+  app.add_option("--adapt-steps", adapt_steps,
+                 "Adapt the decoder to each style demonstration with this many gradient steps, in a worker "
+                 "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
+                 "default " + std::to_string(d.adapt_steps) + ")")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--max-adapted", max_adapted,
+                 "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
+                 "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
+      ->check(CLI::Range(std::size_t{0}, std::size_t{100000}));
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
   std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
   const std::string security = "CURVE security (docs/security.md)";
@@ -234,6 +245,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (max_bytes) c.max_message_bytes = *max_bytes;
   if (max_subjects) c.max_subjects = *max_subjects;
   if (pub_hwm) c.pub_hwm = *pub_hwm;
+  if (adapt_steps) c.adapt_steps = *adapt_steps;
+  if (max_adapted) c.max_adapted = *max_adapted;
   if (curve_key) c.curve_key = *curve_key;
   if (allow_publishers) c.allow_publishers = *allow_publishers;
   if (allow_subscribers) c.allow_subscribers = *allow_subscribers;
@@ -252,6 +265,9 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (c.pub_hwm < 1 || c.pub_hwm > 1000000)
     throw InputError(config_file.empty() ? "--pub-hwm" : config_file,
                      "pub-hwm " + std::to_string(c.pub_hwm) + ": must be in [1, 1000000]");
+  if (c.adapt_steps < 0 || c.adapt_steps > 1000)
+    throw InputError(config_file.empty() ? "--adapt-steps" : config_file,
+                     "adapt-steps " + std::to_string(c.adapt_steps) + ": must be in [0, 1000]");
   out.config = c;
   return out;
 }

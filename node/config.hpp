@@ -38,6 +38,11 @@ struct NodeConfig {
   /// ZMQ_SNDHWM of --pub: windows queued per subscriber before a slow one loses them, which
   /// bounds the memory a stalled subscriber costs (about pub_hwm times a window's size).
   int pub_hwm = 1000;
+  /// Test-time adaptation to style demonstrations (docs/node.md): gradient steps of
+  /// MotionModel::adapt in a worker thread (0: b alone, applied at the next window).
+  int adapt_steps = 30;
+  /// Subjects holding an adapted decoder at once; beyond, demonstrations are served with b alone.
+  std::size_t max_adapted = 32;
 };
 
 /// Parses argv; returns the config, or an exit code (0 for --help, 2 for bad usage) after

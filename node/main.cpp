@@ -81,15 +81,26 @@ int main(int argc, char** argv) {
   stylecast::install_stop_handlers();
 
   std::unique_ptr<runtime::Predictor> predictor;
+  std::unique_ptr<runtime::StyleAdapter> adapter;
   runtime::StyleLibrary library;
   try {
     model::set_inference_threads(cfg.threads);
     auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(cfg.model));
     const std::string id = runtime::model_id_for(cfg.model);
-    if (cfg.backend == "eigen")
-      predictor = runtime::make_eigen_predictor(*model, id, cfg.threads);
-    else
-      predictor = runtime::make_torch_predictor(model, id);
+    // One factory for the node's predictor and for those of adapted subjects: the same backend.
+    const std::string backend = cfg.backend;
+    const int threads = cfg.threads;
+    auto make = [backend, id, threads](const model::MotionModel& m) -> std::unique_ptr<runtime::Predictor> {
+      if (backend == "eigen") return runtime::make_eigen_predictor(m, id, threads);
+      return runtime::make_torch_predictor(std::make_shared<const model::MotionModel>(m.clone()), id);
+    };
+    predictor = cfg.backend == "eigen" ? make(*model) : runtime::make_torch_predictor(model, id);
+    if (cfg.adapt_steps > 0) {
+      model::AdaptOptions ao;
+      ao.steps = cfg.adapt_steps;
+      ao.latent_steps = std::min(ao.latent_steps, cfg.adapt_steps / 3);
+      adapter = std::make_unique<runtime::StyleAdapter>(model, ao, make);
+    }
     if (!cfg.style_library.empty()) library = runtime::StyleLibrary::load(cfg.style_library, *predictor);
   } catch (const InputError& e) {
     std::cerr << "stylecast-node: error: " << e.what() << "\n";
@@ -106,7 +117,9 @@ int main(int argc, char** argv) {
   topt.max_bridge_frames = cfg.max_bridge_frames;
   topt.subject_timeout = std::chrono::milliseconds(static_cast<long>(cfg.subject_timeout_s * 1000));
   topt.max_subjects = cfg.max_subjects;
+  topt.max_adapted = cfg.max_adapted;
   runtime::SubjectTracker tracker(*predictor, topt, &library);
+  tracker.set_adapter(adapter.get());
   runtime::RateLimitedLog log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000)));
 
   try {

@@ -122,6 +122,7 @@ struct PredictOptions {
   int frames = 25;
   int threads = 1;
   bool include_context = false;
+  int adapt_steps = model::AdaptOptions{}.steps;  // test-time adaptation to --demo (0: b alone)
 };
 
 void run_predict(const PredictOptions& opt) {
@@ -157,11 +158,28 @@ void run_predict(const PredictOptions& opt) {
       throw InputError(opt.out, "with several contexts --out must name a directory (cannot create it)");
   }
 
-  // The demonstration, when given: b once for all contexts.
+  // The demonstration, when given: b (and the adapted decoder) once for all contexts, as
+  // `stylecast eval style` and the node do (MotionModel::adapt).
   std::optional<Eigen::VectorXf> b;
+  std::optional<model::Adaptation> adapted;
   if (!opt.demo.empty()) {
-    b = model.encode_behavior(read_clip(parse_clip(opt.demo), model, "demo").poses);
+    const auto demo = read_clip(parse_clip(opt.demo), model, "demo").poses;
+    if (opt.adapt_steps > 0) {
+      model::AdaptOptions ao;
+      ao.steps = opt.adapt_steps;
+      ao.latent_steps = std::min(ao.latent_steps, opt.adapt_steps / 3);
+      if (demo.rows() < ao.history + cfg.window)
+        throw InputError(opt.demo, "the demonstration has " + std::to_string(demo.rows()) + " frames; adapting needs " +
+                                       std::to_string(ao.history + cfg.window) + " (or --adapt-steps 0)");
+      adapted.emplace(model.adapt(demo, ao));
+      b = adapted->b;
+      std::cerr << "adapted to the demonstration in " << adapted->seconds << " s (" << adapted->steps
+                << " steps, L1 " << adapted->loss_before << " -> " << adapted->loss_after << ")\n";
+    } else {
+      b = model.encode_behavior(demo);
+    }
   }
+  const model::MotionModel& generator = adapted ? adapted->model : model;
 
   for (const auto& spec : inputs) {
     const fs::path& input = spec.path;
@@ -171,7 +189,7 @@ void run_predict(const PredictOptions& opt) {
     const Eigen::Index keep = std::min<Eigen::Index>(ctx.poses.rows(), std::max(cfg.history, cfg.demo_length));
     const kinematics::PoseSequence history = ctx.poses.bottomRows(keep);
     kinematics::PoseSequence result =
-        b ? model.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
+        b ? generator.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
     if (opt.include_context) {
       kinematics::PoseSequence both(ctx.poses.rows() + result.rows(), ctx.poses.cols());
       both << ctx.poses, result;
@@ -205,6 +223,10 @@ void add_predict_commands(CLI::App& app) {
   cmd->add_option("--frames", opt->frames, "Frames to predict or generate")->check(CLI::PositiveNumber);
   cmd->add_option("--demo", opt->demo,
                   "Demonstration FILE[:FROM:TO] (frames FROM..TO-1): generate in its style instead of predicting");
+  cmd->add_option("--adapt-steps", opt->adapt_steps,
+                  "With --demo: adapt the decoder to the demonstration with this many gradient steps first "
+                  "(docs/MODEL.md; 0: b alone)")
+      ->capture_default_str()->check(CLI::Range(0, 10000));
   cmd->add_option("--out", opt->out, "Output file (one context) or directory (several)")->required();
   cmd->add_flag("--include-context", opt->include_context, "Write the context frames before the predicted ones");
   cmd->add_option("--threads", opt->threads, "Inference threads")->check(CLI::PositiveNumber);

@@ -52,6 +52,8 @@ struct StyleEvalOptions {
   int prediction_stride = 15;
   std::uint64_t seed = 7;
   std::string json_path, plot_path;
+  model::AdaptOptions adapt;  // test-time adaptation to each demonstration (--adapt-*)
+  bool ablation = false;      // every adaptation scope, on the unseen styles
 };
 
 double unit_to_mm(const std::string& unit) {
@@ -261,6 +263,8 @@ json prediction_json(const PredictionCurves& c) {
 
 struct Trial {
   std::string a, b;     // initial style, demonstrated style
+  std::string content;  // shared by both takes
+  std::string demo_take;  // file name of the demonstration's take (the judge's reference avoids it)
   PoseSequence initial, demo;
 };
 
@@ -285,9 +289,10 @@ std::vector<Trial> make_trials(TestTakes& tt, const std::vector<std::string>& de
       for (int t = 0; t < trials; ++t) {
         const auto& content = contents[std::uniform_int_distribution<std::size_t>(0, contents.size() - 1)(rng)];
         const PoseSequence& init = tt.load(pick(tt.by_style_content[a][content]));
-        const PoseSequence& demo = tt.load(pick(tt.by_style_content[b][content]));
+        const data::Take& demo_take = pick(tt.by_style_content[b][content]);
+        const PoseSequence& demo = tt.load(demo_take);
         if (init.rows() < initial_frames || demo.rows() < demo_frames) continue;
-        out.push_back({a, b, clip(init, initial_frames), clip(demo, demo_frames)});
+        out.push_back({a, b, content, demo_take.file_name, clip(init, initial_frames), clip(demo, demo_frames)});
       }
     }
   return out;
@@ -297,6 +302,11 @@ struct GenerationScore {
   train::ConfusionMatrix cm;
   Naturalness natural;
   int nearer_demo = 0, trials = 0;  // style statistic nearer the demo's than the initial clip's
+  int judge_correct = 0;            // the position-statistic judge names the demonstrated style
+  int nearer_than_baseline = 0, baseline_trials = 0;  // nearer style B than generation without a demo
+  std::vector<Eigen::VectorXd> judge_statistics;      // per trial, for the next method's comparison
+  double adapt_seconds = 0;  // total adaptation wall time over the trials
+  int adapted = 0;
 };
 
 /// Joint positions (mm) relative to the translation joint, in the heading frame of frame 0.
@@ -330,40 +340,141 @@ Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSeq
   return out;
 }
 
+// ---------------------------------------------------------------------------------------
+// The position-statistic judge: shares nothing with the classifier or any training loss.
+// A clip's statistic is, per joint, the mean and spread of its position relative to the hips in
+// the heading frame of its first frame, and its mean speed (mm a frame); features are scaled by
+// their spread over the reference takes. The reference of style s is the mean statistic of the
+// test takes of s with the trial's content, never the demonstration's own take.
+
+Eigen::VectorXd judge_statistic(const kinematics::Skeleton& skel, const PoseSequence& poses) {
+  const auto seq = body_positions(skel, poses);
+  const Eigen::Index J = seq.front().rows();
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * J), sq = Eigen::VectorXd::Zero(3 * J), speed = Eigen::VectorXd::Zero(J);
+  for (std::size_t f = 0; f < seq.size(); ++f) {
+    const Eigen::Map<const Eigen::VectorXd> v(seq[f].data(), 3 * J);
+    mean += v;
+    sq += v.cwiseAbs2();
+    if (f > 0) speed += (seq[f] - seq[f - 1]).rowwise().norm();
+  }
+  const double n = static_cast<double>(seq.size());
+  mean /= n;
+  const Eigen::VectorXd sd = (sq / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  speed /= std::max(1.0, n - 1);
+  Eigen::VectorXd out(7 * J);
+  out << mean, sd, speed;
+  return out;
+}
+
+class StyleJudge {
+ public:
+  /// Per test take, the mean statistic of its `frames`-frame clips every frames/2 frames.
+  StyleJudge(TestTakes& tt, const kinematics::Skeleton& skel, int frames) : skel_(skel) {
+    std::vector<Eigen::VectorXd> all;
+    for (const auto& t : tt.all) {
+      const PoseSequence& p = tt.load(t);
+      if (p.rows() < frames) continue;
+      Eigen::VectorXd sum;
+      int n = 0;
+      for (Eigen::Index s = 0; s + frames <= p.rows(); s += std::max(1, frames / 2), ++n) {
+        const Eigen::VectorXd v = judge_statistic(skel, p.middleRows(s, frames));
+        sum = n == 0 ? v : Eigen::VectorXd(sum + v);
+      }
+      takes_.push_back({t.label("style"), t.label("content"), t.file_name, sum / n});
+      all.push_back(takes_.back().statistic);
+    }
+    if (all.empty()) throw std::invalid_argument("judge: no test take is long enough");
+    Eigen::VectorXd mean = Eigen::VectorXd::Zero(all.front().size()), sq = mean;
+    for (const auto& v : all) mean += v, sq += v.cwiseAbs2();
+    mean /= all.size();
+    scale_ = (sq / all.size() - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt().cwiseMax(1e-3);
+  }
+  Eigen::VectorXd statistic(const PoseSequence& clip) const { return judge_statistic(skel_, clip); }
+  /// Scaled distance of `stat` to the reference of `style` for a trial (content, demo take).
+  double distance(const Eigen::VectorXd& stat, const std::string& style, const Trial& t) const {
+    Eigen::VectorXd sum;
+    int n = 0;
+    for (int pass = 0; pass < 2 && n == 0; ++pass)  // other contents only when the content has no other take
+      for (const auto& r : takes_)
+        if (r.style == style && r.file != t.demo_take && (pass == 1 || r.content == t.content)) {
+          sum = n == 0 ? r.statistic : Eigen::VectorXd(sum + r.statistic);
+          ++n;
+        }
+    if (n == 0) return INFINITY;
+    return ((stat - sum / n).cwiseQuotient(scale_)).norm();
+  }
+  std::string nearest(const Eigen::VectorXd& stat, const std::vector<std::string>& styles, const Trial& t) const {
+    std::string best;
+    double bd = INFINITY;
+    for (const auto& s : styles)
+      if (const double d = distance(stat, s, t); d < bd) bd = d, best = s;
+    return best;
+  }
+
+ private:
+  struct Reference {
+    std::string style, content, file;
+    Eigen::VectorXd statistic;
+  };
+  const kinematics::Skeleton& skel_;
+  std::vector<Reference> takes_;
+  Eigen::VectorXd scale_;
+};
+
 template <typename Generate>
 GenerationScore score_generation(const std::vector<Trial>& trials, const train::StyleClassifier& cls,
-                                 const NaturalnessMeter& meter, const kinematics::Skeleton& skel, Generate&& generate) {
+                                 const NaturalnessMeter& meter, const kinematics::Skeleton& skel, const StyleJudge& judge,
+                                 const std::vector<std::string>& styles, const GenerationScore* baseline,
+                                 Generate&& generate) {
   GenerationScore g;
   g.cm.labels = cls.labels();
   const int n = static_cast<int>(g.cm.labels.size());
   g.cm.counts = Eigen::MatrixXi::Zero(n, n);
-  for (const auto& t : trials) {
-    const PoseSequence gen = generate(t);
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    const Trial& t = trials[i];
+    const PoseSequence gen = generate(t, g);
     const auto it = std::find(g.cm.labels.begin(), g.cm.labels.end(), t.b);
     if (it == g.cm.labels.end()) throw InputError(t.b, "style not known to the classifier");
     ++g.cm.counts(it - g.cm.labels.begin(), cls.classify(gen));
     g.natural.add(meter.measure(gen));
     const Eigen::VectorXd s = style_statistics(skel, gen);
     g.nearer_demo += (s - style_statistics(skel, t.demo)).norm() < (s - style_statistics(skel, t.initial)).norm();
+    const Eigen::VectorXd js = judge.statistic(gen);
+    g.judge_correct += judge.nearest(js, styles, t) == t.b;
+    if (baseline && i < baseline->judge_statistics.size()) {
+      g.nearer_than_baseline += judge.distance(js, t.b, t) < judge.distance(baseline->judge_statistics[i], t.b, t);
+      ++g.baseline_trials;
+    }
+    g.judge_statistics.push_back(js);
     ++g.trials;
   }
   return g;
 }
 
+double fraction(int n, int of) { return of ? static_cast<double>(n) / of : 0.0; }
+
 json generation_json(const GenerationScore& g, const Naturalness& real) {
-  return {{"accuracy", g.cm.accuracy()},
-          {"trials", g.trials},
-          {"confusion", confusion_json(g.cm)},
-          {"statistic_nearer_demo_than_initial", g.trials ? static_cast<double>(g.nearer_demo) / g.trials : 0.0},
-          {"naturalness", naturalness_json(g.natural, real)}};
+  json j{{"accuracy", g.cm.accuracy()},
+         {"trials", g.trials},
+         {"confusion", confusion_json(g.cm)},
+         {"statistic_nearer_demo_than_initial", fraction(g.nearer_demo, g.trials)},
+         {"judge_accuracy", fraction(g.judge_correct, g.trials)},
+         {"naturalness", naturalness_json(g.natural, real)}};
+  if (g.baseline_trials) j["judge_nearer_than_without_demo"] = fraction(g.nearer_than_baseline, g.baseline_trials);
+  if (g.adapted) j["adapt_seconds_mean"] = g.adapt_seconds / g.adapted;
+  return j;
 }
 
 void print_generation(const std::string& name, const GenerationScore& g, const Naturalness& real) {
-  std::printf("%-44s accuracy %.3f over %3d trials; statistic nearer the demo %.2f; foot skate %.2f mm/frame, "
-              "joint speed x%.2f, accel x%.2f of real\n",
-              name.c_str(), g.cm.accuracy(), g.trials, g.trials ? static_cast<double>(g.nearer_demo) / g.trials : 0.0,
-              g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
+  std::printf("%-48s classifier %.3f  judge %.3f  nearer than no demo %s  (%3d trials); foot skate %.2f mm/frame, "
+              "joint speed x%.2f, accel x%.2f of real",
+              name.c_str(), g.cm.accuracy(), fraction(g.judge_correct, g.trials),
+              g.baseline_trials ? (std::to_string(fraction(g.nearer_than_baseline, g.baseline_trials)).substr(0, 5)).c_str() : "  -  ",
+              g.trials, g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
               real.accel_mm > 0 ? g.natural.accel_mm / real.accel_mm : 0.0);
+  if (g.adapted) std::printf("; adapting %.2f s a demo", g.adapt_seconds / g.adapted);
+  std::printf("\n");
+  std::fflush(stdout);
 }
 
 void run_style_eval(const StyleEvalOptions& opt) {
@@ -464,23 +575,55 @@ void run_style_eval(const StyleEvalOptions& opt) {
               opt.initial_frames, L, opt.frames, trials.size());
   std::printf("real demonstrations: foot skate %.2f mm/frame, joint speed %.2f mm/frame, accel %.2f mm/frame^2\n",
               real.skate_mm, real.speed_mm, real.accel_mm);
+  const StyleJudge judge(tt, skel, opt.frames);
+  const std::string model_name = fs::path(opt.model_dir).filename().string();
+  auto with_demo = [&](const model::MotionModel& m) {
+    return [&m, &opt](const Trial& t, GenerationScore&) { return m.generate(t.initial, t.demo, opt.frames); };
+  };
+  auto without_demo = [&](const model::MotionModel& m) {
+    return [&m, &opt](const Trial& t, GenerationScore&) { return m.generate(t.initial, t.initial, opt.frames); };
+  };
+  auto adapted = [&](const model::MotionModel& m, const model::AdaptOptions& ao) {
+    return [&m, ao, &opt](const Trial& t, GenerationScore& g) {
+      const auto a = m.adapt(t.demo, ao);
+      g.adapt_seconds += a.seconds;
+      ++g.adapted;
+      return a.model.rollout(t.initial, a.b, opt.frames);
+    };
+  };
+  // "Copy the demonstration, ignore the context": the judge's and the classifier's easy case.
+  auto copy_demo = [&opt](const Trial& t, GenerationScore&) {
+    return PoseSequence(t.demo.topRows(std::min<Eigen::Index>(t.demo.rows(), opt.frames)));
+  };
+  auto adapt_label = [](const model::AdaptOptions& ao) {
+    return " + demo, adapted (" + ao.scope + ", " + std::to_string(ao.steps) + " steps)";
+  };
+  const bool adapting = opt.adapt.steps > 0;
+
   json gen = json::object();
-  auto run = [&](const std::string& key, const std::string& label, const std::vector<Trial>& tr, auto&& generate) {
-    const auto g = score_generation(tr, cls, meter, skel, generate);
+  auto run = [&](const std::string& key, const std::string& label, const std::vector<Trial>& tr,
+                 const GenerationScore* baseline, auto&& generate) {
+    auto g = score_generation(tr, cls, meter, skel, judge, styles, baseline, generate);
     print_generation(label, g, real);
     gen[key] = generation_json(g, real);
     return g;
   };
-  const auto imitation = run("model", fs::path(opt.model_dir).filename().string() + " + demonstration", trials,
-                             [&](const Trial& t) { return model.generate(t.initial, t.demo, opt.frames); });
-  run("no_imitation", fs::path(opt.model_dir).filename().string() + ", b from the initial frames", trials,
-      [&](const Trial& t) { return model.generate(t.initial, t.initial, opt.frames); });
+  const auto no_imitation = run("no_imitation", model_name + ", b from the initial frames", trials, nullptr, without_demo(model));
+  const auto imitation = run("model", model_name + " + demonstration", trials, &no_imitation, with_demo(model));
+  std::optional<GenerationScore> adapted_seen;
+  if (adapting) adapted_seen = run("model_adapted", model_name + adapt_label(opt.adapt), trials, &no_imitation, adapted(model, opt.adapt));
+  run("copy_demo", "copy the demonstration (ignores the context)", trials, &no_imitation, copy_demo);
   if (lambda0)
-    run("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration", trials,
-        [&](const Trial& t) { return lambda0->generate(t.initial, t.demo, opt.frames); });
+    run("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration", trials, &no_imitation, with_demo(*lambda0));
   std::printf("chance %.3f\n\n", 1.0 / styles.size());
-  print_confusion("styled generation by " + fs::path(opt.model_dir).filename().string(), imitation.cm);
+  print_confusion("styled generation by " + model_name, imitation.cm);
+  if (adapted_seen) print_confusion("styled generation by " + model_name + adapt_label(opt.adapt), adapted_seen->cm);
   report["generation"] = gen;
+  report["adaptation"] = {{"steps", opt.adapt.steps},         {"latent_steps", opt.adapt.latent_steps},
+                          {"lr_latent", opt.adapt.lr_latent}, {"lr_weights", opt.adapt.lr_weights},
+                          {"pull", opt.adapt.pull},           {"history", opt.adapt.history},
+                          {"target", opt.adapt.target},       {"stride", opt.adapt.stride},
+                          {"scope", opt.adapt.scope},         {"max_seconds", opt.adapt.max_seconds}};
 
   if (unseen) {
     std::vector<std::string> held;
@@ -488,27 +631,36 @@ void run_style_eval(const StyleEvalOptions& opt) {
       if (tt.by_style_content.count(s)) held.push_back(s);
     std::mt19937_64 r3(opt.seed + 2);
     const auto unseen_trials = make_trials(tt, held, styles, 3 * opt.trials, opt.initial_frames, L, r3);
-    std::printf("unseen styles (held out of %s's training):", fs::path(opt.unseen_dir).filename().string().c_str());
+    const std::string unseen_name = fs::path(opt.unseen_dir).filename().string();
+    std::printf("unseen styles (held out of %s's training):", unseen_name.c_str());
     for (const auto& s : held) std::printf(" %s", s.c_str());
     std::printf("; %zu trials, demonstrations of those styles only\n", unseen_trials.size());
     json un = json::object();
-    auto run_unseen = [&](const std::string& key, const std::string& label, auto&& generate) {
-      const auto g = score_generation(unseen_trials, cls, meter, skel, generate);
+    auto run_unseen = [&](const std::string& key, const std::string& label, const GenerationScore* baseline, auto&& generate) {
+      auto g = score_generation(unseen_trials, cls, meter, skel, judge, styles, baseline, generate);
       print_generation(label, g, real);
       un[key] = generation_json(g, real);
       return g;
     };
-    const auto u = run_unseen("unseen_model", fs::path(opt.unseen_dir).filename().string() + " + demonstration",
-                              [&](const Trial& t) { return unseen->generate(t.initial, t.demo, opt.frames); });
-    run_unseen("unseen_no_imitation", fs::path(opt.unseen_dir).filename().string() + ", b from the initial frames",
-               [&](const Trial& t) { return unseen->generate(t.initial, t.initial, opt.frames); });
-    run_unseen("seen_model", fs::path(opt.model_dir).filename().string() + " (saw them) + demonstration",
-               [&](const Trial& t) { return model.generate(t.initial, t.demo, opt.frames); });
-    if (lambda0)
-      run_unseen("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration",
-                 [&](const Trial& t) { return lambda0->generate(t.initial, t.demo, opt.frames); });
+    const auto base = run_unseen("unseen_no_imitation", unseen_name + ", b from the initial frames", nullptr, without_demo(*unseen));
+    const auto u = run_unseen("unseen_model", unseen_name + " + demonstration", &base, with_demo(*unseen));
+    std::optional<GenerationScore> ua;
+    if (adapting) {
+      std::vector<std::string> scopes{opt.adapt.scope};
+      if (opt.ablation) scopes = {"latent", "decoder", "policy"};
+      for (const auto& scope : scopes) {
+        model::AdaptOptions ao = opt.adapt;
+        ao.scope = scope;
+        auto g = run_unseen("unseen_model_adapted_" + scope, unseen_name + adapt_label(ao), &base, adapted(*unseen, ao));
+        if (scope == opt.adapt.scope) ua = std::move(g);
+      }
+    }
+    run_unseen("copy_demo", "copy the demonstration (ignores the context)", &base, copy_demo);
+    run_unseen("seen_model", model_name + " (saw them) + demonstration", &base, with_demo(model));
+    if (lambda0) run_unseen("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration", &base, with_demo(*lambda0));
     std::printf("\n");
-    print_confusion("unseen-style generation by " + fs::path(opt.unseen_dir).filename().string(), u.cm);
+    print_confusion("unseen-style generation by " + unseen_name, u.cm);
+    if (ua) print_confusion("unseen-style generation by " + unseen_name + adapt_label(opt.adapt), ua->cm);
     report["unseen"] = un;
   }
 
@@ -563,6 +715,14 @@ void add_style_eval_commands(CLI::App& app) {
   cmd->add_option("--trials", opt->trials, "trials per ordered style pair (A, B)")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--prediction-stride", opt->prediction_stride, "frames between prediction windows")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--seed", opt->seed, "seed of the trial draw")->capture_default_str();
+  cmd->add_option("--adapt-steps", opt->adapt.steps, "test-time adaptation to each demonstration: gradient steps (0: b only, no adaptation)")
+      ->capture_default_str()->check(CLI::Range(0, 10000));
+  cmd->add_option("--adapt-scope", opt->adapt.scope, "what adaptation tunes besides b: latent, decoder, policy")
+      ->capture_default_str()->check(CLI::IsMember({"latent", "decoder", "policy"}));
+  cmd->add_option("--adapt-latent-steps", opt->adapt.latent_steps, "steps that tune b alone first")->capture_default_str()->check(CLI::Range(0, 10000));
+  cmd->add_option("--adapt-lr", opt->adapt.lr_weights, "Adam step on the weights")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--adapt-pull", opt->adapt.pull, "L2 pull to the trained weights")->capture_default_str()->check(CLI::Range(0.0, 1e6));
+  cmd->add_flag("--ablation", opt->ablation, "on the unseen styles, every adaptation scope (latent, decoder, policy)");
   cmd->add_option("--json", opt->json_path, "also write every number as JSON to FILE");
   cmd->add_option("--plot", opt->plot_path, "error against horizon for the models and zero-velocity, PNG");
   cmd->callback([opt] {

@@ -60,6 +60,8 @@ msgs::StyleState StyleInUse::to_msg() const {
   s.set_name(name);
   s.set_request_publisher_id(request_publisher_id);
   s.set_request_sequence(request_sequence);
+  s.set_adapted(adapted != nullptr);
+  s.set_adapt_seconds(adapt_seconds);
   return s;
 }
 
@@ -435,6 +437,25 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
     }
     next.source = msgs::STYLE_SOURCE_DEMONSTRATION;
     next.name = msg.style_name();
+    if (adapter_) {
+      std::size_t adapted = 0;
+      for (const auto& [id, other] : subjects_) adapted += other.style.adapted != nullptr && id != s.id;
+      const bool room = adapted < options_.max_adapted &&
+                        (adapted + 1) * adapter_->adapted_bytes() <= options_.max_adapted_bytes;
+      if (room && adapter_->submit({s.id, s.style_request_key, *poses})) {
+        // The subject keeps its style until the adapted one is ready (apply_adaptations).
+        s.adapting = std::move(next);
+        s.adapting_key = s.style_request_key;
+        notice(s, "style", "adapting to demonstration '" + s.adapting.name + "' (" + where + ")");
+        return;
+      }
+      ++adaptations_refused_;
+      notice(s, "adapt_refused",
+             where + ": not adapted (" + std::to_string(adapted) + " adapted subjects, the node's limit is " +
+                 std::to_string(options_.max_adapted) + " or " + std::to_string(options_.max_adapted_bytes) +
+                 " bytes, or the adaptation queue is full): b alone",
+             Notice::Level::kWarning);
+    }
   } else {
     const Eigen::VectorXf* b = library_ ? library_->find(msg.preset()) : nullptr;
     if (!b) {
@@ -447,6 +468,8 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
     next.name = msg.preset();
   }
   s.style = std::move(next);
+  s.adapting = StyleInUse{};  // a newer request supersedes an adaptation in flight
+  s.adapting_key.clear();
   s.frames_since_style_encode = 0;
   notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) +
                          (s.style.name.empty() ? "" : " '" + s.style.name + "'") + " (" + where + ")");
@@ -477,7 +500,37 @@ std::vector<std::string> SubjectTracker::due_subjects() const {
   return out;
 }
 
+bool SubjectTracker::apply_adaptations() {
+  if (!adapter_) return false;
+  bool applied = false;
+  for (auto& r : adapter_->take_finished()) {
+    auto it = subjects_.find(r.subject);
+    if (it == subjects_.end() || it->second.adapting_key != r.request_key) continue;  // gone or superseded
+    SubjectState& s = it->second;
+    const std::string where = "style/" + s.id + " (" + r.request_key + ")";
+    StyleInUse next = std::move(s.adapting);
+    s.adapting = StyleInUse{};
+    s.adapting_key.clear();
+    if (!r.predictor) {
+      reject(s, msgs::REJECT_REASON_INCONSISTENT, where + ": adaptation failed: " + r.error);
+      continue;
+    }
+    next.b = r.b;
+    next.adapted = r.predictor;
+    next.adapt_seconds = r.seconds;
+    s.style = std::move(next);
+    s.frames_since_style_encode = 0;
+    ++adaptations_done_;
+    applied = true;
+    char secs[32];
+    std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
+    notice(s, "style", "style now DEMONSTRATION '" + s.style.name + "', adapted in " + secs + " s (" + where + ")");
+  }
+  return applied;
+}
+
 std::vector<ComputedWindow> SubjectTracker::compute_due() {
+  apply_adaptations();
   std::vector<SubjectState*> batch;
   std::vector<const PredictorState*> states;
   std::vector<const Eigen::VectorXf*> styles;
@@ -492,6 +545,7 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
     s.windows_skipped += static_cast<std::uint64_t>(s.windows_due - 1);
     s.windows_due = 0;
     batch.push_back(&s);
+    if (s.style.adapted) continue;  // its own decoder: rolled out alone below
     states.push_back(s.policy.get());
     styles.push_back(&s.style.b);
   }
@@ -499,16 +553,20 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
   if (batch.empty()) return out;
   std::vector<PoseSequence> predicted;
   try {
-    predictor_.rollout_batch(states, styles, horizon_, predicted);
+    if (!states.empty()) predictor_.rollout_batch(states, styles, horizon_, predicted);
   } catch (const std::exception&) {
     predicted.clear();  // one bad subject must not cost the others: go one by one
   }
   out.reserve(batch.size());
+  std::size_t batched = 0;  // index into predicted of the next subject without an adapted decoder
   for (std::size_t i = 0; i < batch.size(); ++i) {
     SubjectState& s = *batch[i];
     try {
-      PoseSequence poses = predicted.size() == batch.size() ? std::move(predicted[i])
-                                                            : predictor_.rollout(*s.policy, s.style.b, horizon_);
+      const bool own = s.style.adapted != nullptr;
+      const std::size_t k = own ? 0 : batched++;
+      PoseSequence poses = own ? s.style.adapted->rollout(*s.policy, s.style.b, horizon_)
+                           : predicted.size() == states.size() ? std::move(predicted[k])
+                                                               : predictor_.rollout(*s.policy, s.style.b, horizon_);
       ComputedWindow w;
       w.subject = s.id;
       w.last_receive = s.last_receive;
@@ -568,6 +626,12 @@ msgs::NodeStatus SubjectTracker::status(Clock::time_point now) const {
   st.set_max_subjects(static_cast<std::uint32_t>(std::min<std::size_t>(options_.max_subjects, UINT32_MAX)));
   st.set_model_id(predictor_.model_id());
   *st.mutable_compute_latency() = all_latency_.to_msg(now);
+  std::uint32_t adapted = 0;
+  for (const auto& [id, s] : subjects_) adapted += s.style.adapted != nullptr;
+  st.set_adaptations_done(adaptations_done_);
+  st.set_adapted_subjects(adapted);
+  st.set_adapted_bytes(adapter_ ? adapted * adapter_->adapted_bytes() : 0);
+  st.set_adaptations_refused(adaptations_refused_);
   return st;
 }
 

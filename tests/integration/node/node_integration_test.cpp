@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "child_process.hpp"
+#include "float_rounding.hpp"
 #include "process_files.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/transport/convert.hpp"
@@ -53,8 +54,8 @@ std::uint64_t reason_count(const msgs::SubjectStatus& s, msgs::RejectReason reas
 class NodeRun {
  public:
   NodeRun(const std::vector<std::string>& sim_args, const std::vector<std::string>& node_args,
-          const std::vector<std::string>& extra_subs = {}) {
-    if (!fs::exists(kModel / "weights.pt")) throw std::runtime_error("no model at " + kModel.string());
+          const std::vector<std::string>& extra_subs = {}, const fs::path& model = kModel) {
+    if (!fs::exists(model / "weights.pt")) throw std::runtime_error("no model at " + model.string());
     std::vector<std::string> s = {(kBin / "stylecast-sim").string(), "--pub", "tcp://127.0.0.1:*", "--endpoint-file",
                                   (dir.path() / "sim.ep").string(), "--quiet"};
     s.insert(s.end(), sim_args.begin(), sim_args.end());
@@ -64,7 +65,7 @@ class NodeRun {
     std::vector<std::string> n = {(kBin / "stylecast-node").string(), "--sub", sim_endpoint};
     n.insert(n.end(), extra_subs.begin(), extra_subs.end());
     const std::vector<std::string> rest = {"--pub", "tcp://127.0.0.1:*", "--endpoint-file",
-                                           (dir.path() / "node.ep").string(), "--model", kModel.string(),
+                                           (dir.path() / "node.ep").string(), "--model", model.string(),
                                            "--status-period", "0.25", "--log-period", "0"};
     n.insert(n.end(), rest.begin(), rest.end());
     n.insert(n.end(), node_args.begin(), node_args.end());
@@ -171,7 +172,7 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
        << ", from: 0, to: 60, name: old}}\n";
   }
   NodeRun styled({"--scenario", scenario.string()},
-                 {"--stride", "1", "--style-library", lib.path().string(), "--name", "styled"});
+                 {"--stride", "1", "--style-library", lib.path().string(), "--name", "styled", "--adapt-steps", "0"});
   // The second node subscribes to the same simulator.
   TempDir dir2;
   test::ChildProcess plain({(kBin / "stylecast-node").string(), "--sub", styled.sim_endpoint, "--pub",
@@ -204,14 +205,15 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
   for (const auto& [frame, wa] : a) {
     auto it = b.find(frame);
     if (it == b.end() || frame + 20 < first_styled) continue;
-    double diff = 0;
-    for (int i = 0; i < wa.joint_positions_size(); ++i)
-      diff = std::max(diff, std::abs(wa.joint_positions(i) - it->second.joint_positions(i)));
+    const auto d = test::difference(wa.joint_positions_size(), [&](int i) { return wa.joint_positions(i); },
+                                    [&](int i) { return it->second.joint_positions(i); });
+    const double diff = d.max_abs_diff;
     if (frame < first_styled) {
       EXPECT_EQ(wa.style().source(), msgs::STYLE_SOURCE_HISTORY);
-      // Float rounding only (the nodes' BLAS calls may group subjects differently, and the
-      // root integrates its steps): 1e-4 cm, against differences of 1e-2 cm and more below.
-      EXPECT_LT(diff, 1e-4) << "frame " << frame << ": same input, same style, different windows";
+      // Float rounding only (tests/support/float_rounding.hpp): a few ulps of the largest
+      // coordinate, against differences of 1e-2 cm and more below.
+      ASSERT_LT(d.tolerance(), 1e-2 / 5) << "the rounding bound would hide a style switch";
+      EXPECT_LE(diff, d.tolerance()) << "frame " << frame << ": same input, same style, different windows";
       ++same_before;
     } else {
       EXPECT_EQ(it->second.style().source(), msgs::STYLE_SOURCE_HISTORY);  // the plain node has no presets
@@ -251,6 +253,80 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
                reason_count(*s, msgs::REJECT_REASON_UNKNOWN_PRESET) == 1;
       },
       5s));
+}
+
+TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
+  // The model that never saw 'elderly' (models/bandai-locomotion-unseen); the simulator sends
+  // walker an elderly demonstration at 3 s. The node adapts in its worker (default
+  // --adapt-steps): walker keeps its history style meanwhile, then switches to the adapted
+  // demonstration, and the status says so. The twin replays the same take without a demo.
+  const fs::path unseen = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion-unseen";
+  TempDir dir;
+  const fs::path scenario = dir.path() / "scenario.yaml";
+  {
+    std::ofstream os(scenario);
+    os << "subjects:\n  walker: {bvh: " << take("walk_normal_001").string() << ", loop: true}\n"
+       << "  twin: {bvh: " << take("walk_normal_001").string() << ", loop: true}\n"
+       << "events:\n  - {at: 3.0, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
+       << ", from: 0, to: 60, name: old}}\n";
+  }
+  NodeRun run({"--scenario", scenario.string()}, {"--stride", "2"}, {}, unseen);
+  auto adapted_windows = [&] {
+    int n = 0;
+    for (const auto& w : run.windows["walker"]) n += w.style().adapted();
+    return n;
+  };
+  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 20 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 30s))
+      << run.node_log();
+  // Until the adapted style is ready the subject keeps its history style: no window in between
+  // under the demonstration's b alone.
+  std::uint64_t first_adapted = 0;
+  double adapt_seconds = 0;
+  for (const auto& w : run.windows["walker"]) {
+    if (w.style().adapted()) {
+      if (!first_adapted) first_adapted = w.first_frame_index(), adapt_seconds = w.style().adapt_seconds();
+      EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_DEMONSTRATION);
+      EXPECT_EQ(w.style().name(), "old");
+    } else {
+      EXPECT_EQ(first_adapted, 0u) << "an unadapted window after the adapted ones";
+      EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_HISTORY) << "frame " << w.first_frame_index();
+    }
+  }
+  EXPECT_GT(first_adapted, 90u);  // the demo comes at 3 s = frame 90
+  EXPECT_GT(adapt_seconds, 0.0);
+  EXPECT_LT(adapt_seconds, 10.0);
+  EXPECT_EQ(run.status->adaptations_done(), 1u);
+  EXPECT_EQ(run.status->adapted_subjects(), 1u);
+  EXPECT_GT(run.status->adapted_bytes(), 100000u);
+  EXPECT_EQ(run.status->adaptations_refused(), 0u);
+  const auto* walker = run.subject_status("walker");
+  ASSERT_NE(walker, nullptr);
+  EXPECT_TRUE(walker->current_style().adapted());
+  EXPECT_NE(run.node_log().find("adapted in"), std::string::npos) << run.node_log();
+  // Toward the demonstration: elderly walks slower (2.5 cm/frame) than the replayed take (3.7):
+  // the walker's predicted root speed after the switch is below the twin's on the same frames.
+  auto root_speed = [](const msgs::PredictedWindow& w) {
+    const int n = static_cast<int>(w.frames().frame_count());
+    double d = 0;
+    for (int f = 1; f < n; ++f)
+      d += std::hypot(w.frames().root_positions(3 * f) - w.frames().root_positions(3 * f - 3),
+                      w.frames().root_positions(3 * f + 2) - w.frames().root_positions(3 * f - 1));
+    return d / std::max(1, n - 1);
+  };
+  std::map<std::uint64_t, double> twin;
+  for (const auto& w : run.windows["twin"]) twin[w.first_frame_index()] = root_speed(w);
+  double walker_speed = 0, twin_speed = 0;
+  int compared = 0;
+  for (const auto& w : run.windows["walker"])
+    if (w.style().adapted() && twin.count(w.first_frame_index())) {
+      walker_speed += root_speed(w);
+      twin_speed += twin[w.first_frame_index()];
+      ++compared;
+    }
+  ASSERT_GE(compared, 10);
+  std::printf("adapted after %.2f s; predicted root speed, adapted walker %.2f vs twin %.2f cm/frame over %d windows\n",
+              adapt_seconds, walker_speed / compared, twin_speed / compared, compared);
+  EXPECT_LT(walker_speed, 0.95 * twin_speed);
 }
 
 TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {

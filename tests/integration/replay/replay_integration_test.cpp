@@ -474,7 +474,9 @@ TEST(ReplayIntegration, AStyleDemoMidStreamChangesTheWindowsOnlyFromTheSwitchOn)
   Listener in;
   const std::string sim_ep = procs.start_sim("sim", {"--scenario", scenario.string()});
   in.connect(sim_ep);
-  const std::string node_ep = procs.start_node("node", sim_ep, kLocomotion, {"--stride", "2"});
+  // b alone (no adaptation): the switch at the next window is what this test times; the
+  // adapted path is NodeIntegration.AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop.
+  const std::string node_ep = procs.start_node("node", sim_ep, kLocomotion, {"--stride", "2", "--adapt-steps", "0"});
   in.connect(node_ep);
   auto demo_windows = [&] {
     int n = 0;

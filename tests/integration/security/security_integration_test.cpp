@@ -13,6 +13,7 @@
 #include <map>
 
 #include "child_process.hpp"
+#include "float_rounding.hpp"
 #include "process_files.hpp"
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
@@ -198,13 +199,11 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
     if (frame < from || it == reference_windows.end()) continue;
     ++compared;
     ASSERT_EQ(w.joint_positions_size(), it->second.joint_positions_size());
-    double diff = 0;
-    for (int i = 0; i < w.joint_positions_size(); ++i)
-      diff = std::max(diff, std::abs(w.joint_positions(i) - it->second.joint_positions(i)));
-    // Float rounding only (BLAS kernels may sum in another order for differently aligned
-    // buffers, and the root integrates its steps): 1e-4 cm. An intruder's frames moved the
-    // windows by ~170 cm when its key was listed.
-    EXPECT_LT(diff, 1e-4) << "frame " << frame << ": the guarded node's window differs from the reference's";
+    const auto d = test::difference(w.joint_positions_size(), [&](int i) { return w.joint_positions(i); },
+                                    [&](int i) { return it->second.joint_positions(i); });
+    // Float rounding only (tests/support/float_rounding.hpp): a few ulps of the largest
+    // coordinate. An intruder's frames moved the windows by ~170 cm when its key was listed.
+    EXPECT_LE(d.max_abs_diff, d.tolerance()) << "frame " << frame << ": the guarded node's window differs from the reference's";
   }
   EXPECT_GE(compared, 15);
 

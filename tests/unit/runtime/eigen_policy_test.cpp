@@ -120,6 +120,41 @@ TEST_P(EigenMatchesTorch, ShortHistoriesAfterOneAndTwoFrames) {
   }
 }
 
+TEST_P(EigenMatchesTorch, AnAdaptedSubjectGetsTheSameWindowsOnBothPathsFromTheSharedEncoderState) {
+  // The node keeps a subject's encoder state with its own predictor and rolls out with the
+  // adapted one (runtime/style_adapter.hpp): both paths must agree on that too.
+  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
+  auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
+  const auto& info = model->info();
+  const auto demo = synthetic_motion(info, 60, 31);
+  model::AdaptOptions ao;
+  ao.steps = 6;
+  ao.latent_steps = 2;
+  ao.history = std::min(20, info.config.history);
+  ao.target = info.config.window;
+  ao.stride = 10;
+  ao.lr_weights = 1e-2;  // large, so that the adapted decoder is clearly not the trained one
+  const model::Adaptation a = model->adapt(demo, ao);
+  EXPECT_EQ(a.steps, 6);
+  EXPECT_LT(a.loss_after, a.loss_before) << "adaptation did not fit the demonstration";
+  const auto torch_main = make_torch_predictor(model, "m");
+  const auto eigen_main = make_eigen_predictor(*model, "m");
+  const auto torch_adapted = make_torch_predictor(std::make_shared<const model::MotionModel>(a.model.clone()), "m");
+  const auto eigen_adapted = make_eigen_predictor(a.model, "m");
+  const auto motion = synthetic_motion(info, info.config.history + 5, 9);
+  auto ts = torch_main->new_state();
+  auto es = eigen_main->new_state();
+  for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+    torch_main->observe(*ts, motion.row(f).transpose());
+    eigen_main->observe(*es, motion.row(f).transpose());
+  }
+  const auto adapted = torch_adapted->rollout(*ts, a.b, info.config.horizon);
+  expect_close(eigen_adapted->rollout(*es, a.b, info.config.horizon), adapted, 1e-5);
+  // Adaptation changed the windows (the same b through the trained decoder differs).
+  EXPECT_GT((adapted - torch_main->rollout(*ts, a.b, info.config.horizon)).cwiseAbs().maxCoeff(), 1e-3);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedModels, EigenMatchesTorch, ::testing::Values("h36m", "bandai-locomotion"));
 
 }  // namespace

@@ -82,6 +82,30 @@ struct ModelInfo {
 
 class MotionModel;
 
+/// Test-time adaptation to one demonstration (docs/MODEL.md, "Adaptation to the
+/// demonstration"): the demonstration is cut into episodes (`history` frames as the policy's
+/// history, the next `target` frames as the behaviour-cloning target, one every `stride`
+/// frames) and a few gradient steps fit the model to them: first b alone, from q_phi's mean,
+/// then b and the weights in `scope` with an L2 pull back to the trained ones. The trained
+/// model is never changed: adaptation returns an adapted copy.
+struct AdaptOptions {
+  int steps = 30;             ///< gradient steps in all (0: no adaptation, b = q_phi's mean)
+  int latent_steps = 10;      ///< of which the first adapt b alone
+  double lr_latent = 0.05;    ///< Adam's step on b
+  double lr_weights = 2e-3;   ///< Adam's step on the weights
+  double pull = 1e-2;         ///< weight of || w - w_trained ||^2 (sum over the adapted weights)
+  int history = 20;           ///< frames of each episode's history
+  int target = 30;            ///< frames of each episode's continuation (rounded down to fit)
+  int stride = 2;             ///< frames between episode starts
+  /// What is adapted besides b: "latent" (b only), "decoder" (decoder GRU cell and output
+  /// layer), "policy" (the policy's encoder too).
+  std::string scope = "decoder";
+  double max_seconds = 2.0;   ///< stops early past this wall time (0: no limit)
+};
+
+/// What adapt() produced: the adapted copy of the model and its b.
+struct Adaptation;
+
 /// World poses (pose_dim wide) -> the rows the networks' dims index (model_dim wide):
 /// canonicalised to row `reference` (canonicalise), in the local-motion layout (local_motion),
 /// joint rotations relative to the references (when set). `frame` receives the reference's
@@ -163,6 +187,14 @@ class MotionModel {
   /// The policy under a given b (e.g. one computed once with encode_behavior).
   PoseSequence rollout(const PoseSequence& history, const Eigen::VectorXf& b, int frames) const;
 
+  /// Adapts a copy of this model to `demo` (AdaptOptions). Deterministic for the same input.
+  /// @throws std::invalid_argument when demo has fewer than options.history + window frames,
+  /// is not finite or has the wrong width, or the options are out of range.
+  Adaptation adapt(const PoseSequence& demo, const AdaptOptions& options) const;
+
+  /// A copy with the same parameters (independent of this one).
+  MotionModel clone() const;
+
   /// Incremental API for the node.
   PolicyState new_state() const;
   /// Pushes one observed pose (world frame, pose_dim values).
@@ -183,6 +215,15 @@ class MotionModel {
  private:
   explicit MotionModel(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
+};
+
+struct Adaptation {
+  MotionModel model;    ///< the adapted copy (weights outside the scope are the trained ones)
+  Eigen::VectorXf b;    ///< the adapted style latent
+  int steps = 0;        ///< gradient steps taken (fewer than asked when max_seconds ran out)
+  int episodes = 0;     ///< episodes cut from the demonstration
+  double loss_before = 0, loss_after = 0;  ///< behaviour-cloning L1 on the episodes (normalised)
+  double seconds = 0;   ///< wall time of adapt()
 };
 
 }  // namespace stylecast::model

@@ -22,7 +22,9 @@
 //  - StyleDemo (acted on once per (publisher, sequence)): a demonstration is checked
 //    (subject's skeleton, >= demo_min frames) and encoded into b once; a preset is looked up
 //    in the style library; clear returns to HISTORY. The new style applies from the next
-//    window. A demonstration that arrives before the subject's skeleton waits for it.
+//    window. With a StyleAdapter, a demonstration is adapted to off this thread and the
+//    subject keeps its previous style until the adapted one is ready (at most max_adapted
+//    subjects and max_adapted_bytes; beyond, b alone at once, counted as refused). A demonstration that arrives before the subject's skeleton waits for it.
 //  - HISTORY style: b is encoded from the subject's own last demo_length frames, refreshed
 //    when (frame_index + phase) crosses a multiple of history_style_refresh, phase a hash of
 //    the subject id: deterministic (two nodes on one stream agree) and staggered across
@@ -54,6 +56,7 @@
 #include "stylecast/msgs/status.pb.h"
 #include "stylecast/msgs/style.pb.h"
 #include "stylecast/runtime/predictor.hpp"
+#include "stylecast/runtime/style_adapter.hpp"
 #include "stylecast/runtime/style_library.hpp"
 #include "stylecast/transport/codec.hpp"
 #include "stylecast/transport/convert.hpp"
@@ -79,6 +82,10 @@ struct TrackerOptions {
   std::size_t max_subjects = 1024;
   /// Serialized bytes of the messages held for skeletons, all subjects together.
   std::size_t max_pending_bytes = std::size_t{32} << 20;
+  /// Subjects holding an adapted decoder at once, and their memory (StyleAdapter::adapted_bytes
+  /// each); a demonstration beyond either is served with b alone, counted as refused.
+  std::size_t max_adapted = 32;
+  std::size_t max_adapted_bytes = std::size_t{64} << 20;
 };
 
 /// Where a subject's style comes from now.
@@ -88,6 +95,10 @@ struct StyleInUse {
   std::string request_publisher_id;
   std::uint64_t request_sequence = 0;
   Eigen::VectorXf b;  ///< empty in HISTORY mode until first encoded
+  /// DEMONSTRATION adapted to by the StyleAdapter: the subject's own predictor (it shares the
+  /// node's encoder, so the subject's state stays valid) and how long adapting took.
+  std::shared_ptr<const Predictor> adapted;
+  double adapt_seconds = 0;
 
   msgs::StyleState to_msg() const;
 };
@@ -138,6 +149,8 @@ struct SubjectState {
   std::optional<msgs::StyleDemo> pending_demo;  ///< waiting for the skeleton
   std::deque<msgs::PoseFrame> pending_poses;    ///< waiting for the first skeleton
   std::size_t pending_bytes = 0;  ///< serialized size of pending_poses and pending_demo
+  StyleInUse adapting;  ///< the demonstration being adapted to (request_sequence 0: none)
+  std::string adapting_key;  ///< its publisher/sequence
   long frames_since_style_encode = 0;
   std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY encoding
   std::uint64_t style_phase = 0;
@@ -174,6 +187,13 @@ class SubjectTracker {
  public:
   /// `predictor` and `library` (may be null) must outlive the tracker.
   SubjectTracker(const Predictor& predictor, TrackerOptions options, const StyleLibrary* library = nullptr);
+
+  /// Demonstrations are adapted to by `adapter` (may be null: b alone, applied at once). The
+  /// subject keeps its style until the adaptation is done; compute_due() switches it at the
+  /// next window. `adapter` must outlive the tracker.
+  void set_adapter(StyleAdapter* adapter) { adapter_ = adapter; }
+  /// Applies finished adaptations (compute_due calls it first); true when one was applied.
+  bool apply_adaptations();
 
   void on_skeleton(const msgs::Skeleton& msg, Clock::time_point now);
   void on_pose(const msgs::PoseFrame& msg, Clock::time_point now);
@@ -232,6 +252,8 @@ class SubjectTracker {
   const Predictor& predictor_;
   TrackerOptions options_;
   const StyleLibrary* library_;
+  StyleAdapter* adapter_ = nullptr;
+  std::uint64_t adaptations_done_ = 0, adaptations_refused_ = 0;
   int stride_, horizon_;
   std::size_t keep_frames_;
   std::map<std::string, SubjectState> subjects_;

@@ -1,0 +1,79 @@
+#pragma once
+// Test-time adaptation of the model to a subject's style demonstration, off the node's receive
+// loop (docs/MODEL.md, "Adaptation to the demonstration"; docs/node.md).
+//
+// One worker thread runs MotionModel::adapt for queued requests, one at a time, and builds a
+// Predictor of the adapted copy with the node's backend. Only b and the decoder adapt (scope
+// "latent" or "decoder"), never the policy's encoder: the subject's encoder state, kept by the
+// node's own Predictor, is then valid for the adapted one, so the subject switches without
+// re-reading its history. The SubjectTracker polls finished results at window boundaries.
+#include <condition_variable>
+#include <cstddef>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "stylecast/model/motion_model.hpp"
+#include "stylecast/runtime/predictor.hpp"
+
+namespace stylecast::runtime {
+
+struct AdaptRequest {
+  std::string subject;
+  std::string request_key;  ///< publisher/sequence of the StyleDemo (a newer request supersedes it)
+  PoseSequence demo;
+};
+
+struct AdaptResult {
+  std::string subject, request_key;
+  std::shared_ptr<const Predictor> predictor;  ///< null when adaptation failed (see error)
+  Eigen::VectorXf b;
+  double seconds = 0;
+  std::size_t bytes = 0;  ///< memory of the adapted predictor's parameters
+  std::string error;
+};
+
+class StyleAdapter {
+ public:
+  /// Builds a Predictor of an adapted model with the node's backend.
+  using MakePredictor = std::function<std::unique_ptr<Predictor>(const model::MotionModel&)>;
+
+  /// @throws std::invalid_argument when options.scope is "policy" (the encoder must stay shared).
+  StyleAdapter(std::shared_ptr<const model::MotionModel> model, model::AdaptOptions options, MakePredictor make,
+               std::size_t max_queued = 8);
+  ~StyleAdapter();  ///< finishes the adaptation in progress, drops the queue, joins
+  StyleAdapter(const StyleAdapter&) = delete;
+  StyleAdapter& operator=(const StyleAdapter&) = delete;
+
+  /// Queues a request; a queued one of the same subject is replaced. false (nothing queued)
+  /// when max_queued requests of other subjects wait.
+  bool submit(AdaptRequest request);
+  /// Results finished since the last call, oldest first.
+  std::vector<AdaptResult> take_finished();
+  /// Blocks until the queue is empty and no adaptation runs (tests, shutdown).
+  void wait_idle();
+  /// Memory of one adapted predictor's parameters (a full copy of the network's), in bytes.
+  std::size_t adapted_bytes() const { return adapted_bytes_; }
+  const model::AdaptOptions& options() const { return options_; }
+
+ private:
+  void run();
+
+  std::shared_ptr<const model::MotionModel> model_;
+  model::AdaptOptions options_;
+  MakePredictor make_;
+  std::size_t max_queued_;
+  std::size_t adapted_bytes_ = 0;
+  std::mutex mutex_;
+  std::condition_variable wake_, idle_;
+  std::deque<AdaptRequest> queue_;
+  std::vector<AdaptResult> finished_;
+  bool busy_ = false, stop_ = false;
+  std::thread worker_;
+};
+
+}  // namespace stylecast::runtime
