@@ -437,7 +437,7 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
     }
     next.source = msgs::STYLE_SOURCE_DEMONSTRATION;
     next.name = msg.style_name();
-    if (adapter_) {
+    if (adapter_ && poses->rows() >= adapter_->min_demo_frames()) {
       std::size_t adapted = 0;
       for (const auto& [id, other] : subjects_) adapted += other.style.adapted != nullptr && id != s.id;
       const bool room = adapted < options_.max_adapted &&

@@ -59,6 +59,8 @@ class StyleAdapter {
   /// Memory of one adapted predictor's parameters (a full copy of the network's), in bytes.
   std::size_t adapted_bytes() const { return adapted_bytes_; }
   const model::AdaptOptions& options() const { return options_; }
+  /// Shortest demonstration adapted to (episode history + one window); shorter ones get b alone.
+  int min_demo_frames() const { return options_.history + model_->info().config.window; }
 
  private:
   void run();
