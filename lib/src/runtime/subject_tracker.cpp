@@ -446,7 +446,7 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
         // The subject keeps its style until the adapted one is ready (apply_adaptations).
         s.adapting = std::move(next);
         s.adapting_key = s.style_request_key;
-        notice(s, "style", "adapting to demonstration '" + s.adapting.name + "' (" + where + ")");
+        notice(s, "adapting", "adapting to demonstration '" + s.adapting.name + "' (" + where + ")");
         return;
       }
       ++adaptations_refused_;
@@ -524,7 +524,8 @@ bool SubjectTracker::apply_adaptations() {
     applied = true;
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
-    notice(s, "style", "style now DEMONSTRATION '" + s.style.name + "', adapted in " + secs + " s (" + where + ")");
+    notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) + " '" + s.style.name + "', adapted in " +
+                           secs + " s (" + where + ")");
   }
   return applied;
 }
