@@ -205,8 +205,10 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
   for (const auto& [frame, wa] : a) {
     auto it = b.find(frame);
     if (it == b.end() || frame + 20 < first_styled) continue;
-    const auto d = test::difference(wa.joint_positions_size(), [&](int i) { return wa.joint_positions(i); },
-                                    [&](int i) { return it->second.joint_positions(i); });
+    const msgs::PredictedWindow& pa = wa;  // structured bindings cannot be captured in C++17 (clang)
+    const msgs::PredictedWindow& pb = it->second;
+    const auto d = test::difference(pa.joint_positions_size(), [&](int i) { return pa.joint_positions(i); },
+                                    [&](int i) { return pb.joint_positions(i); });
     const double diff = d.max_abs_diff;
     if (frame < first_styled) {
       EXPECT_EQ(wa.style().source(), msgs::STYLE_SOURCE_HISTORY);

@@ -199,8 +199,10 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
     if (frame < from || it == reference_windows.end()) continue;
     ++compared;
     ASSERT_EQ(w.joint_positions_size(), it->second.joint_positions_size());
-    const auto d = test::difference(w.joint_positions_size(), [&](int i) { return w.joint_positions(i); },
-                                    [&](int i) { return it->second.joint_positions(i); });
+    const msgs::PredictedWindow& pa = w;  // structured bindings cannot be captured in C++17 (clang)
+    const msgs::PredictedWindow& pb = it->second;
+    const auto d = test::difference(pa.joint_positions_size(), [&](int i) { return pa.joint_positions(i); },
+                                    [&](int i) { return pb.joint_positions(i); });
     // Float rounding only (tests/support/float_rounding.hpp): a few ulps of the largest
     // coordinate. An intruder's frames moved the windows by ~170 cm when its key was listed.
     EXPECT_LE(d.max_abs_diff, d.tolerance()) << "frame " << frame << ": the guarded node's window differs from the reference's";
