@@ -88,19 +88,13 @@ int main(int argc, char** argv) {
     auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(cfg.model));
     const std::string id = runtime::model_id_for(cfg.model);
     // One factory for the node's predictor and for those of adapted subjects: the same backend.
-    const std::string backend = cfg.backend;
-    const int threads = cfg.threads;
-    auto make = [backend, id, threads](const model::MotionModel& m) -> std::unique_ptr<runtime::Predictor> {
-      if (backend == "eigen") return runtime::make_eigen_predictor(m, id, threads);
-      return runtime::make_torch_predictor(std::make_shared<const model::MotionModel>(m.clone()), id);
+    auto make = [backend = cfg.backend, id, threads = cfg.threads](std::shared_ptr<const model::MotionModel> m) {
+      return backend == "eigen" ? runtime::make_eigen_predictor(*m, id, threads)
+                                : runtime::make_torch_predictor(std::move(m), id);
     };
-    predictor = cfg.backend == "eigen" ? make(*model) : runtime::make_torch_predictor(model, id);
-    if (cfg.adapt_steps > 0) {
-      model::AdaptOptions ao;
-      ao.steps = cfg.adapt_steps;
-      ao.latent_steps = std::min(ao.latent_steps, cfg.adapt_steps / 3);
-      adapter = std::make_unique<runtime::StyleAdapter>(model, ao, make);
-    }
+    predictor = make(model);
+    if (cfg.adapt_steps > 0)
+      adapter = std::make_unique<runtime::StyleAdapter>(model, model::AdaptOptions::with_steps(cfg.adapt_steps), make);
     if (!cfg.style_library.empty()) library = runtime::StyleLibrary::load(cfg.style_library, *predictor);
   } catch (const InputError& e) {
     std::cerr << "stylecast-node: error: " << e.what() << "\n";

@@ -165,12 +165,10 @@ void run_predict(const PredictOptions& opt) {
   if (!opt.demo.empty()) {
     const auto demo = read_clip(parse_clip(opt.demo), model, "demo").poses;
     if (opt.adapt_steps > 0) {
-      model::AdaptOptions ao;
-      ao.steps = opt.adapt_steps;
-      ao.latent_steps = std::min(ao.latent_steps, opt.adapt_steps / 3);
-      if (demo.rows() < ao.history + cfg.window)
+      const auto ao = model::AdaptOptions::with_steps(opt.adapt_steps);
+      if (demo.rows() < ao.min_demo_frames(cfg.window))
         throw InputError(opt.demo, "the demonstration has " + std::to_string(demo.rows()) + " frames; adapting needs " +
-                                       std::to_string(ao.history + cfg.window) + " (or --adapt-steps 0)");
+                                       std::to_string(ao.min_demo_frames(cfg.window)) + " (or --adapt-steps 0)");
       adapted.emplace(model.adapt(demo, ao));
       b = adapted->b;
       std::cerr << "adapted to the demonstration in " << adapted->seconds << " s (" << adapted->steps

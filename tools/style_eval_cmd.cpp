@@ -323,21 +323,32 @@ std::vector<kinematics::JointPositions> body_positions(const kinematics::Skeleto
   return out;
 }
 
-/// Style statistics of a clip: per-joint mean and spread of the body positions over time (mm).
-Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSequence& poses) {
+/// Statistics of a clip's body positions (mm): per joint the mean and spread over time, and,
+/// `with_speed`, the mean speed (mm a frame).
+Eigen::VectorXd position_statistics(const kinematics::Skeleton& skel, const PoseSequence& poses, bool with_speed) {
   const auto seq = body_positions(skel, poses);
   const Eigen::Index J = seq.front().rows();
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * J), sq = Eigen::VectorXd::Zero(3 * J);
-  for (const auto& p : seq) {
-    const Eigen::Map<const Eigen::VectorXd> v(p.data(), 3 * J);
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * J), sq = Eigen::VectorXd::Zero(3 * J), speed = Eigen::VectorXd::Zero(J);
+  for (std::size_t f = 0; f < seq.size(); ++f) {
+    const Eigen::Map<const Eigen::VectorXd> v(seq[f].data(), 3 * J);
     mean += v;
     sq += v.cwiseAbs2();
+    if (with_speed && f > 0) speed += (seq[f] - seq[f - 1]).rowwise().norm();
   }
-  mean /= static_cast<double>(seq.size());
-  const Eigen::VectorXd sd = (sq / static_cast<double>(seq.size()) - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-  Eigen::VectorXd out(6 * J);
-  out << mean, sd;
+  const double n = static_cast<double>(seq.size());
+  mean /= n;
+  const Eigen::VectorXd sd = (sq / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  Eigen::VectorXd out((with_speed ? 7 : 6) * J);
+  if (with_speed)
+    out << mean, sd, speed / std::max(1.0, n - 1);
+  else
+    out << mean, sd;
   return out;
+}
+
+/// Style statistics of a clip ("nearer the demo"): per-joint mean and spread of the body positions.
+Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSequence& poses) {
+  return position_statistics(skel, poses, false);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -346,25 +357,6 @@ Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSeq
 // the heading frame of its first frame, and its mean speed (mm a frame); features are scaled by
 // their spread over the reference takes. The reference of style s is the mean statistic of the
 // test takes of s with the trial's content, never the demonstration's own take.
-
-Eigen::VectorXd judge_statistic(const kinematics::Skeleton& skel, const PoseSequence& poses) {
-  const auto seq = body_positions(skel, poses);
-  const Eigen::Index J = seq.front().rows();
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(3 * J), sq = Eigen::VectorXd::Zero(3 * J), speed = Eigen::VectorXd::Zero(J);
-  for (std::size_t f = 0; f < seq.size(); ++f) {
-    const Eigen::Map<const Eigen::VectorXd> v(seq[f].data(), 3 * J);
-    mean += v;
-    sq += v.cwiseAbs2();
-    if (f > 0) speed += (seq[f] - seq[f - 1]).rowwise().norm();
-  }
-  const double n = static_cast<double>(seq.size());
-  mean /= n;
-  const Eigen::VectorXd sd = (sq / n - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-  speed /= std::max(1.0, n - 1);
-  Eigen::VectorXd out(7 * J);
-  out << mean, sd, speed;
-  return out;
-}
 
 class StyleJudge {
  public:
@@ -377,7 +369,7 @@ class StyleJudge {
       Eigen::VectorXd sum;
       int n = 0;
       for (Eigen::Index s = 0; s + frames <= p.rows(); s += std::max(1, frames / 2), ++n) {
-        const Eigen::VectorXd v = judge_statistic(skel, p.middleRows(s, frames));
+        const Eigen::VectorXd v = position_statistics(skel, p.middleRows(s, frames), true);
         sum = n == 0 ? v : Eigen::VectorXd(sum + v);
       }
       takes_.push_back({t.label("style"), t.label("content"), t.file_name, sum / n});
@@ -389,7 +381,7 @@ class StyleJudge {
     mean /= all.size();
     scale_ = (sq / all.size() - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt().cwiseMax(1e-3);
   }
-  Eigen::VectorXd statistic(const PoseSequence& clip) const { return judge_statistic(skel_, clip); }
+  Eigen::VectorXd statistic(const PoseSequence& clip) const { return position_statistics(skel_, clip, true); }
   /// Scaled distance of `stat` to the reference of `style` for a trial (content, demo take).
   double distance(const Eigen::VectorXd& stat, const std::string& style, const Trial& t) const {
     Eigen::VectorXd sum;
@@ -466,11 +458,11 @@ json generation_json(const GenerationScore& g, const Naturalness& real) {
 }
 
 void print_generation(const std::string& name, const GenerationScore& g, const Naturalness& real) {
+  char nearer[16] = "  -  ";
+  if (g.baseline_trials) std::snprintf(nearer, sizeof nearer, "%.3f", fraction(g.nearer_than_baseline, g.baseline_trials));
   std::printf("%-48s classifier %.3f  judge %.3f  nearer than no demo %s  (%3d trials); foot skate %.2f mm/frame, "
               "joint speed x%.2f, accel x%.2f of real",
-              name.c_str(), g.cm.accuracy(), fraction(g.judge_correct, g.trials),
-              g.baseline_trials ? (std::to_string(fraction(g.nearer_than_baseline, g.baseline_trials)).substr(0, 5)).c_str() : "  -  ",
-              g.trials, g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
+              name.c_str(), g.cm.accuracy(), fraction(g.judge_correct, g.trials), nearer, g.trials, g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
               real.accel_mm > 0 ? g.natural.accel_mm / real.accel_mm : 0.0);
   if (g.adapted) std::printf("; adapting %.2f s a demo", g.adapt_seconds / g.adapted);
   std::printf("\n");

@@ -32,7 +32,7 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
     throw std::invalid_argument("adapt: options out of range (steps, latent_steps >= 0; history >= 2; target, stride >= 1)");
   if (o.scope != "latent" && o.scope != "decoder" && o.scope != "policy")
     throw std::invalid_argument("adapt: scope must be latent, decoder or policy, not '" + o.scope + "'");
-  check_poses(info, demo, "adapt", o.history + std::min(o.target, m));
+  check_poses(info, demo, "adapt", o.min_demo_frames(m));
   const int T = static_cast<int>(demo.rows());
   const int F = std::min(o.target, T - o.history);  // episode continuation, at least one window
   const int H = o.history;

@@ -50,33 +50,24 @@ std::vector<AdaptResult> StyleAdapter::take_finished() {
   return out;
 }
 
-void StyleAdapter::wait_idle() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  idle_.wait(lock, [&] { return stop_ || (queue_.empty() && !busy_); });
-}
-
 void StyleAdapter::run() {
   for (;;) {
     AdaptRequest request;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      busy_ = false;
-      idle_.notify_all();
       wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
       if (stop_) return;
       request = std::move(queue_.front());
       queue_.pop_front();
-      busy_ = true;
     }
     AdaptResult result;
     result.subject = request.subject;
     result.request_key = request.request_key;
     try {
-      const model::Adaptation a = model_->adapt(request.demo, options_);
-      result.predictor = make_(a.model);
+      model::Adaptation a = model_->adapt(request.demo, options_);
       result.b = a.b;
       result.seconds = a.seconds;
-      result.bytes = adapted_bytes_;
+      result.predictor = make_(std::make_shared<const model::MotionModel>(std::move(a.model)));
     } catch (const std::exception& e) {
       result.error = e.what();
     }

@@ -500,9 +500,8 @@ std::vector<std::string> SubjectTracker::due_subjects() const {
   return out;
 }
 
-bool SubjectTracker::apply_adaptations() {
-  if (!adapter_) return false;
-  bool applied = false;
+void SubjectTracker::apply_adaptations() {
+  if (!adapter_) return;
   for (auto& r : adapter_->take_finished()) {
     auto it = subjects_.find(r.subject);
     if (it == subjects_.end() || it->second.adapting_key != r.request_key) continue;  // gone or superseded
@@ -521,13 +520,11 @@ bool SubjectTracker::apply_adaptations() {
     s.style = std::move(next);
     s.frames_since_style_encode = 0;
     ++adaptations_done_;
-    applied = true;
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
     notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) + " '" + s.style.name + "', adapted in " +
                            secs + " s (" + where + ")");
   }
-  return applied;
 }
 
 std::vector<ComputedWindow> SubjectTracker::compute_due() {
@@ -563,11 +560,13 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
   for (std::size_t i = 0; i < batch.size(); ++i) {
     SubjectState& s = *batch[i];
     try {
-      const bool own = s.style.adapted != nullptr;
-      const std::size_t k = own ? 0 : batched++;
-      PoseSequence poses = own ? s.style.adapted->rollout(*s.policy, s.style.b, horizon_)
-                           : predicted.size() == states.size() ? std::move(predicted[k])
-                                                               : predictor_.rollout(*s.policy, s.style.b, horizon_);
+      PoseSequence poses;
+      if (s.style.adapted)
+        poses = s.style.adapted->rollout(*s.policy, s.style.b, horizon_);
+      else if (predicted.size() == states.size())
+        poses = std::move(predicted[batched++]);
+      else
+        poses = predictor_.rollout(*s.policy, s.style.b, horizon_);
       ComputedWindow w;
       w.subject = s.id;
       w.last_receive = s.last_receive;

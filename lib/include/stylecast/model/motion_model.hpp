@@ -21,6 +21,7 @@
 // time, configuration, normalisation, training summary) and `weights.pt` (libtorch archive
 // of the named parameters).
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -101,6 +102,17 @@ struct AdaptOptions {
   /// layer), "policy" (the policy's encoder too).
   std::string scope = "decoder";
   double max_seconds = 2.0;   ///< stops early past this wall time (0: no limit)
+
+  /// The defaults with `steps` in all, a third of them (at most latent_steps) on b alone.
+  static AdaptOptions with_steps(int steps) {
+    AdaptOptions o;
+    o.steps = steps;
+    o.latent_steps = std::min(o.latent_steps, steps / 3);
+    return o;
+  }
+  /// Shortest demonstration adapt() takes for a model of window m: one episode of history + the
+  /// continuation, cut to one window at least.
+  int min_demo_frames(int window) const { return history + std::min(target, window); }
 };
 
 /// What adapt() produced: the adapted copy of the model and its b.

@@ -33,14 +33,13 @@ struct AdaptResult {
   std::shared_ptr<const Predictor> predictor;  ///< null when adaptation failed (see error)
   Eigen::VectorXf b;
   double seconds = 0;
-  std::size_t bytes = 0;  ///< memory of the adapted predictor's parameters
   std::string error;
 };
 
 class StyleAdapter {
  public:
-  /// Builds a Predictor of an adapted model with the node's backend.
-  using MakePredictor = std::function<std::unique_ptr<Predictor>(const model::MotionModel&)>;
+  /// Builds a Predictor of a model with the node's backend (the node's own one too).
+  using MakePredictor = std::function<std::unique_ptr<Predictor>(std::shared_ptr<const model::MotionModel>)>;
 
   /// @throws std::invalid_argument when options.scope is "policy" (the encoder must stay shared).
   StyleAdapter(std::shared_ptr<const model::MotionModel> model, model::AdaptOptions options, MakePredictor make,
@@ -54,13 +53,11 @@ class StyleAdapter {
   bool submit(AdaptRequest request);
   /// Results finished since the last call, oldest first.
   std::vector<AdaptResult> take_finished();
-  /// Blocks until the queue is empty and no adaptation runs (tests, shutdown).
-  void wait_idle();
   /// Memory of one adapted predictor's parameters (a full copy of the network's), in bytes.
   std::size_t adapted_bytes() const { return adapted_bytes_; }
   const model::AdaptOptions& options() const { return options_; }
-  /// Shortest demonstration adapted to (episode history + one window); shorter ones get b alone.
-  int min_demo_frames() const { return options_.history + model_->info().config.window; }
+  /// Shortest demonstration adapted to; shorter ones get b alone.
+  int min_demo_frames() const { return options_.min_demo_frames(model_->info().config.window); }
 
  private:
   void run();
@@ -71,10 +68,10 @@ class StyleAdapter {
   std::size_t max_queued_;
   std::size_t adapted_bytes_ = 0;
   std::mutex mutex_;
-  std::condition_variable wake_, idle_;
+  std::condition_variable wake_;
   std::deque<AdaptRequest> queue_;
   std::vector<AdaptResult> finished_;
-  bool busy_ = false, stop_ = false;
+  bool stop_ = false;
   std::thread worker_;
 };
 

@@ -24,7 +24,8 @@
 //    in the style library; clear returns to HISTORY. The new style applies from the next
 //    window. With a StyleAdapter, a demonstration is adapted to off this thread and the
 //    subject keeps its previous style until the adapted one is ready (at most max_adapted
-//    subjects and max_adapted_bytes; beyond, b alone at once, counted as refused). A demonstration that arrives before the subject's skeleton waits for it.
+//    subjects and max_adapted_bytes; beyond, b alone at once, counted as refused). A
+//    demonstration that arrives before the subject's skeleton waits for it.
 //  - HISTORY style: b is encoded from the subject's own last demo_length frames, refreshed
 //    when (frame_index + phase) crosses a multiple of history_style_refresh, phase a hash of
 //    the subject id: deterministic (two nodes on one stream agree) and staggered across
@@ -192,8 +193,6 @@ class SubjectTracker {
   /// subject keeps its style until the adaptation is done; compute_due() switches it at the
   /// next window. `adapter` must outlive the tracker.
   void set_adapter(StyleAdapter* adapter) { adapter_ = adapter; }
-  /// Applies finished adaptations (compute_due calls it first); true when one was applied.
-  bool apply_adaptations();
 
   void on_skeleton(const msgs::Skeleton& msg, Clock::time_point now);
   void on_pose(const msgs::PoseFrame& msg, Clock::time_point now);
@@ -248,6 +247,8 @@ class SubjectTracker {
   void accept_pose(SubjectState& s, const Eigen::VectorXd& pose);
   void apply_style(SubjectState& s, const msgs::StyleDemo& msg);
   void refresh_history_style(SubjectState& s);
+  /// Switches the subjects whose adaptation finished (compute_due, at a window boundary).
+  void apply_adaptations();
 
   const Predictor& predictor_;
   TrackerOptions options_;
