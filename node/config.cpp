@@ -116,6 +116,7 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "max-subjects", c.max_subjects, known);
     read(path, root, "pub-hwm", c.pub_hwm, known);
     read(path, root, "adapt-steps", c.adapt_steps, known);
+    read(path, root, "adapt-max-seconds", c.adapt_max_seconds, known);
     read(path, root, "max-adapted", c.max_adapted, known);
   } catch (const YAML::Exception& e) {
     throw InputError(path, yaml::error_line(e), e.msg);
@@ -147,7 +148,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   std::optional<std::string> pub, endpoint_file, model, name, style_library, backend;
   std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm, adapt_steps;
   std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
-  std::optional<double> timeout, status_period, log_period;
+  std::optional<double> timeout, status_period, log_period, adapt_max_seconds;
   std::vector<std::string> subjects;
   bool quiet = false;
 
@@ -195,6 +196,10 @@ ParsedArgs parse_args(int argc, char** argv) {
                  "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
                  "default " + std::to_string(d.adapt_steps) + ")")
       ->check(CLI::Range(0, 1000));
+  app.add_option("--adapt-max-seconds", adapt_max_seconds,
+                 "Time budget of one adaptation: it stops after the step that passes it, and the status "
+                 "says how many steps it took (0: no budget; default 2)")
+      ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--max-adapted", max_adapted,
                  "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
                  "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
@@ -246,6 +251,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (max_subjects) c.max_subjects = *max_subjects;
   if (pub_hwm) c.pub_hwm = *pub_hwm;
   if (adapt_steps) c.adapt_steps = *adapt_steps;
+  if (adapt_max_seconds) c.adapt_max_seconds = *adapt_max_seconds;
   if (max_adapted) c.max_adapted = *max_adapted;
   if (curve_key) c.curve_key = *curve_key;
   if (allow_publishers) c.allow_publishers = *allow_publishers;
@@ -268,6 +274,9 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (c.adapt_steps < 0 || c.adapt_steps > 1000)
     throw InputError(config_file.empty() ? "--adapt-steps" : config_file,
                      "adapt-steps " + std::to_string(c.adapt_steps) + ": must be in [0, 1000]");
+  if (!(c.adapt_max_seconds >= 0 && c.adapt_max_seconds <= 3600))
+    throw InputError(config_file.empty() ? "--adapt-max-seconds" : config_file,
+                     "adapt-max-seconds " + std::to_string(c.adapt_max_seconds) + ": must be in [0, 3600]");
   out.config = c;
   return out;
 }

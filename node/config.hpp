@@ -41,6 +41,8 @@ struct NodeConfig {
   /// Test-time adaptation to style demonstrations (docs/node.md): gradient steps of
   /// MotionModel::adapt in a worker thread (0: b alone, applied at the next window).
   int adapt_steps = 30;
+  /// Wall-time budget of one adaptation (s); it stops after the step that passes it (0: none).
+  double adapt_max_seconds = 2.0;
   /// Subjects holding an adapted decoder at once; beyond, demonstrations are served with b alone.
   std::size_t max_adapted = 32;
 };

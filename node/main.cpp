@@ -93,8 +93,11 @@ int main(int argc, char** argv) {
                                 : runtime::make_torch_predictor(std::move(m), id);
     };
     predictor = make(model);
-    if (cfg.adapt_steps > 0)
-      adapter = std::make_unique<runtime::StyleAdapter>(model, model::AdaptOptions::with_steps(cfg.adapt_steps), make);
+    if (cfg.adapt_steps > 0) {
+      auto ao = model::AdaptOptions::with_steps(cfg.adapt_steps);
+      ao.max_seconds = cfg.adapt_max_seconds;
+      adapter = std::make_unique<runtime::StyleAdapter>(model, ao, make);
+    }
     if (!cfg.style_library.empty()) library = runtime::StyleLibrary::load(cfg.style_library, *predictor);
   } catch (const InputError& e) {
     std::cerr << "stylecast-node: error: " << e.what() << "\n";

@@ -52,7 +52,13 @@ struct StyleEvalOptions {
   int prediction_stride = 15;
   std::uint64_t seed = 7;
   std::string json_path, plot_path;
-  model::AdaptOptions adapt;  // test-time adaptation to each demonstration (--adapt-*)
+  // Test-time adaptation to each demonstration (--adapt-*). No time budget by default: the
+  // figures must not depend on how fast or loaded the machine is (the time is reported).
+  model::AdaptOptions adapt = [] {
+    model::AdaptOptions o;
+    o.max_seconds = 0;
+    return o;
+  }();
   bool ablation = false;      // every adaptation scope, on the unseen styles
 };
 
@@ -714,6 +720,8 @@ void add_style_eval_commands(CLI::App& app) {
   cmd->add_option("--adapt-latent-steps", opt->adapt.latent_steps, "steps that tune b alone first")->capture_default_str()->check(CLI::Range(0, 10000));
   cmd->add_option("--adapt-lr", opt->adapt.lr_weights, "Adam step on the weights")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--adapt-pull", opt->adapt.pull, "L2 pull to the trained weights")->capture_default_str()->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--adapt-max-seconds", opt->adapt.max_seconds, "time budget of one adaptation (0: none, every step taken)")
+      ->capture_default_str()->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("--ablation", opt->ablation, "on the unseen styles, every adaptation scope (latent, decoder, policy)");
   cmd->add_option("--json", opt->json_path, "also write every number as JSON to FILE");
   cmd->add_option("--plot", opt->plot_path, "error against horizon for the models and zero-velocity, PNG");

@@ -67,6 +67,7 @@ void StyleAdapter::run() {
       model::Adaptation a = model_->adapt(request.demo, options_);
       result.b = a.b;
       result.seconds = a.seconds;
+      result.steps = a.steps;
       result.predictor = make_(std::make_shared<const model::MotionModel>(std::move(a.model)));
     } catch (const std::exception& e) {
       result.error = e.what();

@@ -62,6 +62,7 @@ msgs::StyleState StyleInUse::to_msg() const {
   s.set_request_sequence(request_sequence);
   s.set_adapted(adapted != nullptr);
   s.set_adapt_seconds(adapt_seconds);
+  s.set_adapt_steps(static_cast<std::uint32_t>(adapt_steps));
   return s;
 }
 
@@ -517,13 +518,14 @@ void SubjectTracker::apply_adaptations() {
     next.b = r.b;
     next.adapted = r.predictor;
     next.adapt_seconds = r.seconds;
+    next.adapt_steps = r.steps;
     s.style = std::move(next);
     s.frames_since_style_encode = 0;
     ++adaptations_done_;
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
     notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) + " '" + s.style.name + "', adapted in " +
-                           secs + " s (" + where + ")");
+                           secs + " s, " + std::to_string(r.steps) + " steps (" + where + ")");
   }
 }
 

@@ -272,21 +272,27 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
        << "events:\n  - {at: 3.0, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
        << ", from: 0, to: 60, name: old}}\n";
   }
-  NodeRun run({"--scenario", scenario.string()}, {"--stride", "2"}, {}, unseen);
+  // No time budget: under ASan adaptation takes ~2 s and the default 2-s budget cut it short
+  // (fewer steps, a weaker style); the status reports the steps taken, asserted below.
+  // 1-s windows: the first frames follow the history, the style shows in the later ones.
+  NodeRun run({"--scenario", scenario.string()}, {"--stride", "2", "--horizon", "30", "--adapt-max-seconds", "0"}, {},
+              unseen);
   auto adapted_windows = [&] {
     int n = 0;
     for (const auto& w : run.windows["walker"]) n += w.style().adapted();
     return n;
   };
-  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 20 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 30s))
+  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 40 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 30s))
       << run.node_log();
   // Until the adapted style is ready the subject keeps its history style: no window in between
   // under the demonstration's b alone.
   std::uint64_t first_adapted = 0;
   double adapt_seconds = 0;
+  unsigned adapt_steps = 0;
   for (const auto& w : run.windows["walker"]) {
     if (w.style().adapted()) {
-      if (!first_adapted) first_adapted = w.first_frame_index(), adapt_seconds = w.style().adapt_seconds();
+      if (!first_adapted)
+        first_adapted = w.first_frame_index(), adapt_seconds = w.style().adapt_seconds(), adapt_steps = w.style().adapt_steps();
       EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_DEMONSTRATION);
       EXPECT_EQ(w.style().name(), "old");
     } else {
@@ -297,6 +303,7 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   EXPECT_GT(first_adapted, 90u);  // the demo comes at 3 s = frame 90
   EXPECT_GT(adapt_seconds, 0.0);
   EXPECT_LT(adapt_seconds, 10.0);
+  EXPECT_EQ(adapt_steps, 30u) << "the default --adapt-steps, all taken without a budget";
   EXPECT_EQ(run.status->adaptations_done(), 1u);
   EXPECT_EQ(run.status->adapted_subjects(), 1u);
   EXPECT_GT(run.status->adapted_bytes(), 100000u);
@@ -306,14 +313,15 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   EXPECT_TRUE(walker->current_style().adapted());
   EXPECT_NE(run.node_log().find("adapted in"), std::string::npos) << run.node_log();
   // Toward the demonstration: elderly walks slower (2.5 cm/frame) than the replayed take (3.7):
-  // the walker's predicted root speed after the switch is below the twin's on the same frames.
+  // the walker's predicted root speed after the switch, over the second half of each window, is
+  // below the twin's on the same frames.
   auto root_speed = [](const msgs::PredictedWindow& w) {
     const int n = static_cast<int>(w.frames().frame_count());
     double d = 0;
-    for (int f = 1; f < n; ++f)
+    for (int f = n / 2 + 1; f < n; ++f)
       d += std::hypot(w.frames().root_positions(3 * f) - w.frames().root_positions(3 * f - 3),
                       w.frames().root_positions(3 * f + 2) - w.frames().root_positions(3 * f - 1));
-    return d / std::max(1, n - 1);
+    return d / std::max(1, n - 1 - n / 2);
   };
   std::map<std::uint64_t, double> twin;
   for (const auto& w : run.windows["twin"]) twin[w.first_frame_index()] = root_speed(w);
@@ -325,10 +333,10 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
       twin_speed += twin[w.first_frame_index()];
       ++compared;
     }
-  ASSERT_GE(compared, 10);
+  ASSERT_GE(compared, 30);
   std::printf("adapted after %.2f s; predicted root speed, adapted walker %.2f vs twin %.2f cm/frame over %d windows\n",
               adapt_seconds, walker_speed / compared, twin_speed / compared, compared);
-  EXPECT_LT(walker_speed, 0.95 * twin_speed);
+  EXPECT_LT(walker_speed, 0.9 * twin_speed);  // measured 0.80 of it in 6 runs beside another test
 }
 
 TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {

@@ -33,6 +33,7 @@ struct AdaptResult {
   std::shared_ptr<const Predictor> predictor;  ///< null when adaptation failed (see error)
   Eigen::VectorXf b;
   double seconds = 0;
+  int steps = 0;  ///< gradient steps taken (fewer than asked when the time budget ran out)
   std::string error;
 };
 

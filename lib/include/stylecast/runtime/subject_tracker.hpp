@@ -100,6 +100,7 @@ struct StyleInUse {
   /// node's encoder, so the subject's state stays valid) and how long adapting took.
   std::shared_ptr<const Predictor> adapted;
   double adapt_seconds = 0;
+  int adapt_steps = 0;
 
   msgs::StyleState to_msg() const;
 };
