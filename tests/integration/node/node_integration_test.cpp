@@ -282,7 +282,7 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
     for (const auto& w : run.windows["walker"]) n += w.style().adapted();
     return n;
   };
-  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 40 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 30s))
+  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 40 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 60s))
       << run.node_log();
   // Until the adapted style is ready the subject keeps its history style: no window in between
   // under the demonstration's b alone.
@@ -302,7 +302,7 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   }
   EXPECT_GT(first_adapted, 90u);  // the demo comes at 3 s = frame 90
   EXPECT_GT(adapt_seconds, 0.0);
-  EXPECT_LT(adapt_seconds, 10.0);
+  EXPECT_LT(adapt_seconds, 60.0);  // 0.5-0.9 s in Release, 5.5-7.5 s under ASan: a sanity bound only
   EXPECT_EQ(adapt_steps, 30u) << "the default --adapt-steps, all taken without a budget";
   EXPECT_EQ(run.status->adaptations_done(), 1u);
   EXPECT_EQ(run.status->adapted_subjects(), 1u);
