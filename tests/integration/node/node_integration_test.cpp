@@ -339,6 +339,34 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   EXPECT_LT(walker_speed, 0.9 * twin_speed);  // measured 0.80 of it in 6 runs beside another test
 }
 
+TEST(NodeIntegration, ADemoBeyondTheAdaptedSubjectLimitIsServedWithBAloneAndCounted) {
+  // --max-adapted 0: no subject may hold an adapted decoder, so the demonstration applies at
+  // the next window with b alone, counted as refused, and nothing is adapted.
+  TempDir dir;
+  const fs::path scenario = dir.path() / "scenario.yaml";
+  {
+    std::ofstream os(scenario);
+    os << "subjects:\n  walker: {bvh: " << take("walk_normal_001").string() << ", loop: true}\n"
+       << "events:\n  - {at: 1.5, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
+       << ", from: 0, to: 60, name: old}}\n";
+  }
+  NodeRun run({"--scenario", scenario.string()}, {"--stride", "2", "--max-adapted", "0"});
+  auto demo_windows = [&] {
+    int n = 0;
+    for (const auto& w : run.windows["walker"]) n += w.style().source() == msgs::STYLE_SOURCE_DEMONSTRATION;
+    return n;
+  };
+  ASSERT_TRUE(run.receive_until(
+      [&] { return demo_windows() >= 5 && run.status && run.status->adaptations_refused() > 0; }, 20s))
+      << run.node_log();
+  for (const auto& w : run.windows["walker"]) EXPECT_FALSE(w.style().adapted()) << "frame " << w.first_frame_index();
+  EXPECT_EQ(run.status->adaptations_refused(), 1u);
+  EXPECT_EQ(run.status->adaptations_done(), 0u);
+  EXPECT_EQ(run.status->adapted_subjects(), 0u);
+  EXPECT_EQ(run.status->adapted_bytes(), 0u);
+  EXPECT_NE(run.node_log().find("not adapted"), std::string::npos) << run.node_log();
+}
+
 TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
   TempDir out;
   const fs::path summary = out.path() / "summary.json", fault_log = out.path() / "faults.jsonl";
