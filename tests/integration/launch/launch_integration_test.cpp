@@ -371,7 +371,10 @@ TEST(LaunchPipeline, DemoLaunchFileRunsAndScoresBothSubjects) {
   EXPECT_EQ(*code, 0) << err;
   EXPECT_TRUE(std::regex_search(out, std::regex(R"(\[score\] +[0-9.]+ +walker +\S+ +[0-9]+ +[0-9]+ \|)"))) << out;
   EXPECT_TRUE(std::regex_search(out, std::regex(R"(\[score\] +[0-9.]+ +strider +elderly)"))) << out;
-  EXPECT_NE(err.find("style now STYLE_SOURCE_DEMONSTRATION 'active'"), std::string::npos) << err;  // the 5 s switch
+  // The 5 s switch reaches the node; the demonstrations applied once adapted (the first ones at
+  // least: under ASan an adaptation takes its whole 2-s budget, and the 10 s may end first).
+  EXPECT_NE(err.find("adapting to demonstration 'active'"), std::string::npos) << err;
+  EXPECT_NE(err.find("style now STYLE_SOURCE_DEMONSTRATION 'elderly', adapted in"), std::string::npos) << err;
   EXPECT_NE(err.find("launch: done (duration): sim exited with 0, node exited with 0, score exited with 0"),
             std::string::npos)
       << err;

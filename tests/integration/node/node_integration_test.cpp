@@ -370,19 +370,29 @@ TEST(NodeIntegration, ADemoBeyondTheAdaptedSubjectLimitIsServedWithBAloneAndCoun
 TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
   TempDir out;
   const fs::path summary = out.path() / "summary.json", fault_log = out.path() / "faults.jsonl";
-  NodeRun run({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop", "--duration", "7",
+  // The sim starts before the node, whose start (loading the model) takes seconds under ASan and
+  // beside other tests: every count below is of what came after the node's first accepted frame.
+  NodeRun run({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop", "--duration", "10",
                "--drop", "0.04", "--duplicate", "0.04", "--reorder", "0.04", "--nan", "0.03", "--truncate", "0.03",
                "--garbage", "0.03", "--jitter-ms", "3", "--pause-every", "3", "--pause-for", "1", "--seed", "5",
                "--summary-json", summary.string(), "--fault-log", fault_log.string()},
               {"--stride", "1", "--subject-timeout", "30"});
-  ASSERT_TRUE(run.sim->wait_for_exit(15s).has_value());
+  ASSERT_TRUE(run.sim->wait_for_exit(20s).has_value());
   const auto sim = nlohmann::json::parse(read_text(summary));
   const auto last_index = sim.at("subjects").at(0).at("last_frame_index").get<std::uint64_t>();
-  // The node's status catches up with the end of the stream (and it is still serving).
+  // The node's status catches up with the end of the stream (and it is still serving): the same
+  // last frame in two statuses in a row, 0.25 s apart, published after the stream ended. The
+  // statuses queued while the sim ran are read first (a frame the sim held for a swap at the
+  // last freeze went out only when it stopped).
+  run.receive_until([] { return false; }, 1s);
+  std::uint64_t previous_last = 0;
   ASSERT_TRUE(run.receive_until(
       [&] {
         const auto* s = run.subject_status("walker");
-        return s && s->last_frame_index() + 2 >= last_index && run.statuses > 2;
+        if (!s) return false;
+        const bool settled = s->last_frame_index() == previous_last && run.statuses > 2;
+        previous_last = s->last_frame_index();
+        return settled && s->last_frame_index() + 2 >= last_index;
       },
       10s))
       << (run.status ? run.status->DebugString() : "no status");
@@ -394,11 +404,11 @@ TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
   for (std::string line; std::getline(lines, line);) {
     const auto j = nlohmann::json::parse(line);
     const std::string fault = j.at("fault").get<std::string>();
-    if (fault == "pause") {  // seen as a gap only when the stream resumes after it
-      if (j.at("t_s").get<double>() + 1.0 + 0.2 < sim.at("elapsed_s").get<double>()) ++after[fault];
+    const auto f = j.value("frame_index", std::uint64_t{0});
+    if (fault == "skipped") {  // a freeze: seen as a gap only when the stream resumes after it
+      if (f > s.first_frame_index() && f + j.at("frames").get<std::uint64_t>() + 2 < last_index) ++after["pause"];
       continue;
     }
-    const auto f = j.value("frame_index", std::uint64_t{0});
     if (f > s.first_frame_index()) ++after[fault];
     else if (f + 5 > s.first_frame_index()) ++around[fault];
   }
@@ -406,7 +416,9 @@ TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
     EXPECT_GE(node, expected) << what;
     EXPECT_LE(node, expected + slack) << what;
   };
-  EXPECT_GT(s.windows_out(), 50u);
+  // Stride 1: a window for nearly every accepted frame (not while the history refills).
+  const std::uint64_t frames_seen = last_index - s.first_frame_index();
+  EXPECT_GT(s.windows_out(), frames_seen / 2) << frames_seen << " frames since the node joined";
   for (const char* fault : {"drop", "duplicate", "reorder", "nan", "garbage"})
     EXPECT_GT(after[fault], 0u) << "no " << fault << " injected after the node joined: change the seed";
   expect_counted(reason_count(s, msgs::REJECT_REASON_NON_FINITE), after["nan"], around["nan"], "nan");
