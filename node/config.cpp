@@ -3,12 +3,17 @@
 #include <yaml-cpp/yaml.h>
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <set>
+#include <sstream>
 
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/yaml_keys.hpp"
+#include "stylecast/transport/topic.hpp"
 
 namespace stylecast::node {
 namespace {
@@ -60,6 +65,52 @@ void read(const std::string& path, const YAML::Node& root, const std::string& ke
     const std::string shown = n.IsScalar() ? ", not '" + n.Scalar() + "'" : ", not a list or a mapping";
     throw InputError(path, yaml::line_of(n), "bad value for '" + key + "'" + shown);
   }
+}
+
+/// The allowed values of every setting, in words; throws InputError naming where(key).
+void validate(const NodeConfig& c, const std::function<std::string(const std::string&)>& where) {
+  auto fail = [&](const std::string& key, const std::string& what) { throw InputError(where(key), what); };
+  auto in = [&](const std::string& key, auto v, auto lo, auto hi) {
+    if (!(v >= lo && v <= hi)) {
+      std::ostringstream os;
+      os << "must be in [" << lo << ", " << hi << "], got " << v;
+      fail(key, os.str());
+    }
+  };
+  auto at_least = [&](const std::string& key, auto v, auto lo) {
+    if (!(v >= lo)) {
+      std::ostringstream os;
+      os << "must be >= " << lo << ", got " << v;
+      fail(key, os.str());
+    }
+  };
+  auto positive = [&](const std::string& key, double v) {
+    if (!(v > 0) || !std::isfinite(v)) {
+      std::ostringstream os;
+      os << "must be > 0 (seconds), got " << v;
+      fail(key, os.str());
+    }
+  };
+  if (c.sub.empty()) fail("sub", "no endpoint to subscribe to");
+  if (!transport::is_valid_name(c.name))
+    fail("name", "'" + c.name + "': use 1-64 characters of [A-Za-z0-9_.-] (it is a topic name and a publisher id)");
+  for (const std::string& s : c.subjects)
+    if (!transport::is_valid_name(s)) fail("subjects", "subject '" + s + "': use 1-64 characters of [A-Za-z0-9_.-]");
+  if (c.backend != "eigen" && c.backend != "torch") fail("backend", "must be eigen or torch, got '" + c.backend + "'");
+  at_least("window", c.window, 0);
+  at_least("horizon", c.horizon, 0);
+  at_least("stride", c.stride, 0);
+  at_least("max-bridge", c.max_bridge_frames, 0);
+  positive("subject-timeout", c.subject_timeout_s);
+  positive("status-period", c.status_period_s);
+  if (!(c.log_period_s >= 0) || !std::isfinite(c.log_period_s)) fail("log-period", "must be >= 0 (seconds)");
+  in("threads", c.threads, 1, 64);
+  in("max-message-bytes", c.max_message_bytes, std::size_t{1024}, std::size_t{1} << 30);
+  in("max-subjects", c.max_subjects, std::size_t{1}, std::size_t{1} << 20);
+  in("pub-hwm", c.pub_hwm, 1, 1000000);
+  in("adapt-steps", c.adapt_steps, 0, 1000);
+  in("adapt-max-seconds", c.adapt_max_seconds, 0.0, 3600.0);
+  in("max-adapted", c.max_adapted, std::size_t{0}, std::size_t{100000});
 }
 
 }  // namespace
@@ -161,49 +212,49 @@ ParsedArgs parse_args(int argc, char** argv) {
       ->type_name("DIR");
   app.add_option("--name", name, "Node name: status/<name>, publisher id (default node)");
   app.add_option("--window", window, "m: frames per published window (default: the model's window)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   app.add_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(stylecast::cli::non_negative());
   app.add_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   app.add_option("--subjects", subjects, "Serve only these subjects (default: every subject heard)")
       ->type_name("NAME ...");
   app.add_option("--style-library", style_library, "Directory of BVH demonstrations: presets by file stem")
       ->type_name("DIR");
   app.add_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   app.add_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
-                                             "history (default 5)")->check(CLI::NonNegativeNumber);
+                                             "history (default 5)")->check(stylecast::cli::non_negative());
   app.add_option("--status-period", status_period, "Seconds between status messages (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)")
       ->check(CLI::IsMember({"eigen", "torch"}));
-  app.add_option("--threads", threads, "Inference threads (default 1)")->check(CLI::Range(1, 64));
+  app.add_option("--threads", threads, "Inference threads (default 1)")->check(stylecast::cli::in_range(1, 64));
   app.add_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(stylecast::cli::non_negative());
   app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
-      ->check(CLI::Range(std::size_t{1024}, std::size_t{1} << 30));
+      ->check(stylecast::cli::in_range(std::size_t{1024}, std::size_t{1} << 30));
   app.add_option("--max-subjects", max_subjects,
                  "Subjects tracked at once; messages naming one more are counted as subject_limit on the "
                  "status and not kept, until a subject times out (default 1024)")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20));
+      ->check(stylecast::cli::in_range(std::size_t{1}, std::size_t{1} << 20));
   app.add_option("--pub-hwm", pub_hwm,
                  "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
                  "the memory it costs (default 1000)")
-      ->check(CLI::Range(1, 1000000));
+      ->check(stylecast::cli::in_range(1, 1000000));
   app.add_option("--adapt-steps", adapt_steps,
                  "Adapt the decoder to each style demonstration with this many gradient steps, in a worker "
                  "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
                  "default " + std::to_string(d.adapt_steps) + ")")
-      ->check(CLI::Range(0, 1000));
+      ->check(stylecast::cli::in_range(0, 1000));
   app.add_option("--adapt-max-seconds", adapt_max_seconds,
                  "Time budget of one adaptation: it stops after the step that passes it, and the status "
                  "says how many steps it took (0: no budget; default 2)")
-      ->check(CLI::Range(0.0, 3600.0));
+      ->check(stylecast::cli::in_range(0.0, 3600.0));
   app.add_option("--max-adapted", max_adapted,
                  "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
                  "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
-      ->check(CLI::Range(std::size_t{0}, std::size_t{100000}));
+      ->check(stylecast::cli::in_range(std::size_t{0}, std::size_t{100000}));
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
   std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
   const std::string security = "CURVE security (docs/security.md)";
@@ -220,12 +271,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   ParsedArgs out;
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    out.exit_code = app.exit(e);
-    return out;
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    out.exit_code = 2;
+    out.exit_code = cli::report(app, e, "stylecast-node");
     return out;
   }
   NodeConfig c;
@@ -257,26 +304,18 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (allow_publishers) c.allow_publishers = *allow_publishers;
   if (allow_subscribers) c.allow_subscribers = *allow_subscribers;
   if (c.model.empty()) c.model = default_model_dir();
+  // Every value is checked here, wherever it came from: the flag's name when it was given,
+  // else the config file and key (CLI11 has checked the flags' syntax already).
+  auto where = [&](const std::string& key) {
+    return config_file.empty() || app.count("--" + key) > 0 ? "--" + key : config_file + ": " + key;
+  };
+  validate(c, where);
   const std::string curve_source = config_file.empty() ? "--curve-key" : config_file;
   if (c.curve_key.empty() && (!c.allow_publishers.empty() || !c.allow_subscribers.empty()))
     throw InputError(curve_source, "an allow-list needs --curve-key (the node's key pair): without CURVE no key is checked");
   if (!c.curve_key.empty() && c.allow_publishers.empty())
     throw InputError(curve_source, "--curve-key needs --allow-publishers (the publishers' public keys): CURVE "
                                    "without an allow-list would accept any publisher");
-  if (c.backend != "eigen" && c.backend != "torch") throw InputError(config_file, "backend must be eigen or torch");
-  if (c.sub.empty()) throw InputError(config_file.empty() ? "--sub" : config_file, "no endpoint to subscribe to");
-  if (c.max_subjects < 1 || c.max_subjects > (std::size_t{1} << 20))
-    throw InputError(config_file.empty() ? "--max-subjects" : config_file,
-                     "max-subjects " + std::to_string(c.max_subjects) + ": must be in [1, 1048576]");
-  if (c.pub_hwm < 1 || c.pub_hwm > 1000000)
-    throw InputError(config_file.empty() ? "--pub-hwm" : config_file,
-                     "pub-hwm " + std::to_string(c.pub_hwm) + ": must be in [1, 1000000]");
-  if (c.adapt_steps < 0 || c.adapt_steps > 1000)
-    throw InputError(config_file.empty() ? "--adapt-steps" : config_file,
-                     "adapt-steps " + std::to_string(c.adapt_steps) + ": must be in [0, 1000]");
-  if (!(c.adapt_max_seconds >= 0 && c.adapt_max_seconds <= 3600))
-    throw InputError(config_file.empty() ? "--adapt-max-seconds" : config_file,
-                     "adapt-max-seconds " + std::to_string(c.adapt_max_seconds) + ": must be in [0, 3600]");
   out.config = c;
   return out;
 }

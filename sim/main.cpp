@@ -11,6 +11,7 @@
 
 #include "scenario.hpp"
 #include "simulator.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/stop_signal.hpp"
 #include "stylecast/transport/security.hpp"
@@ -105,40 +106,40 @@ int main(int argc, char** argv) {
   app.add_option("--endpoint-file", options.endpoint_file, "Write the bound endpoint to FILE (for wildcard ports)")
       ->type_name("FILE");
   app.add_option("--rate", options.rate, "Playback speed (2: twice the file's frame rate)")
-      ->check(CLI::PositiveNumber)
+      ->check(stylecast::cli::positive())
       ->capture_default_str();
   app.add_flag("--loop", loop, "Start again after the last take (command-line subjects)");
   app.add_option("--start-frame", start_frame, "Start at this frame of the first take (command-line subjects)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(stylecast::cli::non_negative())
       ->capture_default_str();
-  app.add_option("--duration", duration_s, "Stop after S wall-clock seconds")->type_name("S")->check(CLI::PositiveNumber);
+  app.add_option("--duration", duration_s, "Stop after S wall-clock seconds")->type_name("S")->check(stylecast::cli::positive());
   app.add_option("--publisher-id", options.publisher_id, "Header.publisher_id of every message")
       ->capture_default_str();
   app.add_option("--latch-period", latch_period_ms, "Re-send interval of skeleton/ and style/ topics (ms)")
-      ->check(CLI::Range(10, 10000))
+      ->check(stylecast::cli::in_range(10, 10000))
       ->capture_default_str();
 
   const std::string faults = "Faults";
   sim::FaultOptions& f = options.faults;
-  const auto probability = CLI::Range(0.0, 1.0);
+  const auto probability = stylecast::cli::in_range(0.0, 1.0);
   app.add_option("--drop", f.drop_p, "Probability of dropping a frame")->type_name("P")->check(probability)->group(faults);
   app.add_option("--duplicate", f.duplicate_p, "Probability of sending a frame twice")
       ->type_name("P")->check(probability)->group(faults);
   app.add_option("--reorder", f.reorder_p, "Probability of swapping a frame with the next")
       ->type_name("P")->check(probability)->group(faults);
   app.add_option("--jitter-ms", f.jitter_ms, "Delay every frame by a random 0..MS ms")
-      ->type_name("MS")->check(CLI::NonNegativeNumber)->group(faults);
+      ->type_name("MS")->check(stylecast::cli::non_negative())->group(faults);
   app.add_option("--nan", f.nan_p, "Probability of a NaN in a frame")->type_name("P")->check(probability)->group(faults);
   app.add_option("--nan-burst", f.nan_burst, "Frames a NaN strike spoils in a row")
-      ->type_name("N")->check(CLI::Range(1, 1000))->capture_default_str()->group(faults);
+      ->type_name("N")->check(stylecast::cli::in_range(1, 1000))->capture_default_str()->group(faults);
   app.add_option("--truncate", f.truncate_p, "Probability of a truncated payload")
       ->type_name("P")->check(probability)->group(faults);
   app.add_option("--garbage", f.garbage_p, "Probability of a payload of random bytes")
       ->type_name("P")->check(probability)->group(faults);
   app.add_option("--pause-every", f.pause_every_s, "The rig freezes every S seconds ...")
-      ->type_name("S")->check(CLI::NonNegativeNumber)->group(faults);
+      ->type_name("S")->check(stylecast::cli::non_negative())->group(faults);
   app.add_option("--pause-for", f.pause_for_s, "... for F seconds (frames skipped)")
-      ->type_name("F")->check(CLI::NonNegativeNumber)->group(faults);
+      ->type_name("F")->check(stylecast::cli::non_negative())->group(faults);
   app.add_option("--seed", f.seed, "Seed of the fault decisions")->capture_default_str()->group(faults);
   app.add_option("--fault-log", options.fault_log, "Write one JSON line per injected fault to FILE")
       ->type_name("FILE")->group(faults);
@@ -155,17 +156,14 @@ int main(int argc, char** argv) {
   const std::string output = "Output";
   app.add_flag("-q,--quiet", options.quiet, "No start-up and status lines")->group(output);
   app.add_option("--status-period", options.status_period_s, "Seconds between status lines")
-      ->check(CLI::PositiveNumber)->capture_default_str()->group(output);
+      ->check(stylecast::cli::positive())->capture_default_str()->group(output);
   app.add_option("--summary-json", options.summary_json, "Write the final summary (counts, faults) as JSON to FILE")
       ->type_name("FILE")->group(output);
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
+    return stylecast::cli::report(app, e, "stylecast-sim");
   }
 
   try {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
@@ -345,7 +346,7 @@ void add_bvh_commands(CLI::App& app) {
   convert->add_option("--skeleton", convert_opt->skeleton,
                       "BVH file whose skeleton, channel layout and frame time a .txt input takes");
   convert->add_option("--fps", convert_opt->fps, "Frame rate of a .txt input (overrides the template's)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   convert->callback([convert_opt] { run_convert(*convert_opt); });
 
   auto positions_opt = std::make_shared<PositionsOptions>();

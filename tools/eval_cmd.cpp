@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
 #include "stylecast/eval/h36m_eval.hpp"
@@ -148,7 +149,7 @@ void add_eval_commands(CLI::App& app) {
   h36m->add_option("--windows", opt->windows,
                    "Window counts to evaluate, comma-separated: 8 (SRNN windows), 256, or both (default 8,256)")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
+      ->check(stylecast::cli::positive())
       ->option_text("N[,N]");
   h36m->add_option("--actions", opt->actions, "Comma-separated actions (default: every action with both S5 files)")
       ->delimiter(',')

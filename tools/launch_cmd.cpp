@@ -11,6 +11,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/launch/launch_file.hpp"
 #include "stylecast/launch/supervisor.hpp"
@@ -145,10 +146,10 @@ void add_launch_commands(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--duration", opt->duration_s, "Stop everything after S seconds (default: until Ctrl-C)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   cmd->add_option("--grace", opt->grace_s, "Seconds from SIGTERM to SIGKILL when stopping")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(stylecast::cli::non_negative());
   cmd->add_flag("-q,--quiet", opt->quiet, "Only the processes' output and the launcher's errors");
   cmd->add_flag("--dry-run", opt->dry_run,
                 "Print the data root, the endpoints chosen and each process's command line; start nothing");

@@ -2,6 +2,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 
 int main(int argc, char** argv) {
@@ -24,7 +25,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);  // usage errors: message and exit code 2-ish from CLI11, --help: 0
+    return stylecast::cli::report(app, e, "stylecast");  // --help: 0; usage errors: one line, 2
   } catch (const stylecast::InputError& e) {
     std::cerr << "stylecast: " << e.what() << "\n";
     return 1;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
@@ -218,16 +219,16 @@ void add_predict_commands(CLI::App& app) {
   cmd->add_option("--context", opt->contexts,
                   "Observed motion: a .bvh or .txt FILE[:FROM:TO] (frames FROM..TO-1), or a directory of them")
       ->required();
-  cmd->add_option("--frames", opt->frames, "Frames to predict or generate")->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", opt->frames, "Frames to predict or generate")->check(stylecast::cli::positive());
   cmd->add_option("--demo", opt->demo,
                   "Demonstration FILE[:FROM:TO] (frames FROM..TO-1): generate in its style instead of predicting");
   cmd->add_option("--adapt-steps", opt->adapt_steps,
                   "With --demo: adapt the decoder to the demonstration with this many gradient steps first "
                   "(docs/MODEL.md; 0: b alone)")
-      ->capture_default_str()->check(CLI::Range(0, 10000));
+      ->capture_default_str()->check(stylecast::cli::in_range(0, 10000));
   cmd->add_option("--out", opt->out, "Output file (one context) or directory (several)")->required();
   cmd->add_flag("--include-context", opt->include_context, "Write the context frames before the predicted ones");
-  cmd->add_option("--threads", opt->threads, "Inference threads")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", opt->threads, "Inference threads")->check(stylecast::cli::positive());
   cmd->callback([opt] {
     model::set_inference_threads(opt->threads);
     run_predict(*opt);

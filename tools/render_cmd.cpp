@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
@@ -221,7 +222,7 @@ void add_render_commands(CLI::App& app) {
       ->option_text("FILE.bvh")
       ->check(CLI::ExistingFile);
   render->add_option("--fps", opt->fps, "Frame rate of --txt inputs (overrides the skeleton's)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   render
       ->add_option(
           "--frames", opt->frames,
@@ -231,14 +232,14 @@ void add_render_commands(CLI::App& app) {
       ->add_option("--observed", opt->observed,
                    "The first N frames of each motion are observed (real), the rest generated (default: all observed)")
       ->option_text("N")
-      ->check(CLI::NonNegativeNumber);
+      ->check(stylecast::cli::non_negative());
   render->add_option("--labels", opt->labels, "Row labels, comma-separated, one per motion (default: file stems)")
       ->delimiter(',')
       ->option_text("A,B,...");
   render->add_option("--title", opt->title, "Title above the picture")->option_text("TEXT");
   render->add_option("--figure-height", opt->figure_height_px, "Height of the tallest figure in pixels (default 150)")
       ->option_text("PX")
-      ->check(CLI::Range(20.0, 1000.0));
+      ->check(stylecast::cli::in_range(20.0, 1000.0));
   render->add_option("--out", opt->out, "Output PNG file")->option_text("FILE.png")->required();
   render->add_flag("--json", opt->json,
                    "Print one JSON object instead of the summary line: {out, width_px, height_px, pixels_per_metre, "

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/eval/live_score.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/transport/convert.hpp"
@@ -343,13 +344,13 @@ void add_score_command(CLI::App& app) {
                   "model_mm, zero_velocity_mm, unmatched, cut}], window_latency_ms: {samples, mean, p50, p90, max}, "
                   "compute_latency_ms: {...}}; at the end the same per subject with record \"total\" (means only)");
   score->add_option("--duration", opt->duration_s, "Seconds to listen (default: until Ctrl-C)")
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   score->add_option("--window", opt->window_s, "Seconds the rolling scores cover")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   score->add_option("--horizons", opt->horizons_ms, "Horizons scored, in ms ahead of the last observed frame")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber)
+      ->check(stylecast::cli::positive())
       ->delimiter(',');
   score->add_flag("-q,--quiet", opt->quiet, "No start-up or hint lines on stderr");
   score->footer(

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/h36m_eval.hpp"
@@ -708,20 +709,20 @@ void add_style_eval_commands(CLI::App& app) {
   cmd->add_option("--lambda0-model", opt->lambda0_dir, "the lambda = 0 ablation, a baseline (e.g. models/bandai-locomotion-lambda0)");
   cmd->add_option("--unseen-model", opt->unseen_dir, "a model trained without --unseen-styles (e.g. models/bandai-locomotion-unseen)");
   cmd->add_option("--unseen-styles", opt->unseen_styles, "the styles held out of --unseen-model")->delimiter(',')->capture_default_str();
-  cmd->add_option("--initial-frames", opt->initial_frames, "frames of style A before generation")->capture_default_str()->check(CLI::Range(2, 10000));
-  cmd->add_option("--frames", opt->frames, "frames to generate")->capture_default_str()->check(CLI::Range(2, 10000));
-  cmd->add_option("--trials", opt->trials, "trials per ordered style pair (A, B)")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--prediction-stride", opt->prediction_stride, "frames between prediction windows")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--initial-frames", opt->initial_frames, "frames of style A before generation")->capture_default_str()->check(stylecast::cli::in_range(2, 10000));
+  cmd->add_option("--frames", opt->frames, "frames to generate")->capture_default_str()->check(stylecast::cli::in_range(2, 10000));
+  cmd->add_option("--trials", opt->trials, "trials per ordered style pair (A, B)")->capture_default_str()->check(stylecast::cli::positive());
+  cmd->add_option("--prediction-stride", opt->prediction_stride, "frames between prediction windows")->capture_default_str()->check(stylecast::cli::positive());
   cmd->add_option("--seed", opt->seed, "seed of the trial draw")->capture_default_str();
   cmd->add_option("--adapt-steps", opt->adapt.steps, "test-time adaptation to each demonstration: gradient steps (0: b only, no adaptation)")
-      ->capture_default_str()->check(CLI::Range(0, 10000));
+      ->capture_default_str()->check(stylecast::cli::in_range(0, 10000));
   cmd->add_option("--adapt-scope", opt->adapt.scope, "what adaptation tunes besides b: latent, decoder, policy")
       ->capture_default_str()->check(CLI::IsMember({"latent", "decoder", "policy"}));
-  cmd->add_option("--adapt-latent-steps", opt->adapt.latent_steps, "steps that tune b alone first")->capture_default_str()->check(CLI::Range(0, 10000));
-  cmd->add_option("--adapt-lr", opt->adapt.lr_weights, "Adam step on the weights")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--adapt-pull", opt->adapt.pull, "L2 pull to the trained weights")->capture_default_str()->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--adapt-latent-steps", opt->adapt.latent_steps, "steps that tune b alone first")->capture_default_str()->check(stylecast::cli::in_range(0, 10000));
+  cmd->add_option("--adapt-lr", opt->adapt.lr_weights, "Adam step on the weights")->capture_default_str()->check(stylecast::cli::in_range(0.0, 1.0));
+  cmd->add_option("--adapt-pull", opt->adapt.pull, "L2 pull to the trained weights")->capture_default_str()->check(stylecast::cli::in_range(0.0, 1e6));
   cmd->add_option("--adapt-max-seconds", opt->adapt.max_seconds, "time budget of one adaptation (0: none, every step taken)")
-      ->capture_default_str()->check(CLI::Range(0.0, 3600.0));
+      ->capture_default_str()->check(stylecast::cli::in_range(0.0, 3600.0));
   cmd->add_flag("--ablation", opt->ablation, "on the unseen styles, every adaptation scope (latent, decoder, policy)");
   cmd->add_option("--json", opt->json_path, "also write every number as JSON to FILE");
   cmd->add_option("--plot", opt->plot_path, "error against horizon for the models and zero-velocity, PNG");

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/transport/message_summary.hpp"
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
@@ -609,10 +610,10 @@ void add_common(CLI::App* cmd, const std::shared_ptr<TopicOptions>& opt, bool de
   if (default_duration)
     cmd->add_option("--duration", opt->duration_s, "Seconds to listen")
         ->capture_default_str()
-        ->check(CLI::PositiveNumber);
+        ->check(stylecast::cli::positive());
   else
     cmd->add_option("--duration", opt->duration_s, "Seconds to listen (default: until Ctrl-C)")
-        ->check(CLI::PositiveNumber);
+        ->check(stylecast::cli::positive());
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress or hint lines on stderr");
   const std::string security = "CURVE security (docs/security.md)";
   cmd->add_option("--curve-key", opt->curve_key,
@@ -657,7 +658,7 @@ void add_topic_commands(CLI::App& app) {
   CLI::App* echo = topic->add_subcommand("echo", "Print each message received");
   add_common(echo, echo_opt, false);
   echo->add_option("-n,--count", echo_opt->count, "Stop after N messages (0: no limit)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(stylecast::cli::non_negative());
   echo->add_flag("--json", echo_opt->json,
                  "One JSON object per line: {topic, type, receive_time, message} with the message in protobuf's JSON "
                  "mapping (.proto field names; 64-bit integers as strings), or {topic, type, receive_time, error, "
@@ -665,7 +666,7 @@ void add_topic_commands(CLI::App& app) {
   echo->add_flag("--full", echo_opt->full, "After each summary, the whole message in protobuf text format");
   echo->add_option("--values", echo_opt->max_values, "Values of long arrays shown in a summary")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(stylecast::cli::positive());
   echo->footer(
       "Output: one block per message. Its first line is topic, type, header.sequence, publisher_id and subject;\n"
       "the second the capture time (UTC), publish_time - capture_time and the age on arrival (receiver's clock\n"
@@ -683,7 +684,7 @@ void add_topic_commands(CLI::App& app) {
   add_common(hz, hz_opt, false);
   hz->add_option("--window", hz_opt->window, "Messages in the sliding window of the rate")
       ->capture_default_str()
-      ->check(CLI::Range(2, 1'000'000));
+      ->check(stylecast::cli::in_range(2, 1'000'000));
   hz->add_flag("--json", hz_opt->json,
                "One JSON object per line: every second {record: \"rate\", topic, rate_hz, window, interval_s: {mean, "
                "min, max, std}, messages, missing, gaps, duplicates, out_of_order, restarts, unsequenced, rejected, "

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "stylecast/common/cli.hpp"
 #include "stylecast/train/style_classifier.hpp"
 #include "stylecast/train/trainer.hpp"
 
@@ -54,13 +55,13 @@ void add_train_commands(CLI::App& app) {
   cls->add_option("--out", *out, "output directory")->required();
   cls->add_option("--pattern", c->pattern, "file-name pattern of the labels")->capture_default_str();
   cls->add_option("--label", c->label, "the pattern field to name")->capture_default_str();
-  cls->add_option("--clip-frames", c->clip_frames, "clip length (frames)")->capture_default_str()->check(CLI::Range(8, 100000));
-  cls->add_option("--channels", c->channels, "convolution channels")->capture_default_str()->check(CLI::PositiveNumber);
-  cls->add_option("--steps", c->steps, "optimiser steps")->capture_default_str()->check(CLI::PositiveNumber);
-  cls->add_option("--batch", c->batch, "clips per step")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--clip-frames", c->clip_frames, "clip length (frames)")->capture_default_str()->check(stylecast::cli::in_range(8, 100000));
+  cls->add_option("--channels", c->channels, "convolution channels")->capture_default_str()->check(stylecast::cli::positive());
+  cls->add_option("--steps", c->steps, "optimiser steps")->capture_default_str()->check(stylecast::cli::positive());
+  cls->add_option("--batch", c->batch, "clips per step")->capture_default_str()->check(stylecast::cli::positive());
   cls->add_option("--lr", c->lr, "learning rate (cosine decay)")->capture_default_str();
   cls->add_option("--seed", c->seed, "random seed")->capture_default_str();
-  cls->add_option("--threads", c->threads, "libtorch threads")->capture_default_str()->check(CLI::PositiveNumber);
+  cls->add_option("--threads", c->threads, "libtorch threads")->capture_default_str()->check(stylecast::cli::positive());
   cls->add_option("--max-minutes", c->max_minutes, "wall-time limit (0: none)")->capture_default_str();
   cls->callback([c, out] {
     std::cerr << "loading data (" << c->data_dir.string() << ")...\n";

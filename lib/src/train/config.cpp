@@ -85,7 +85,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
                             "demo_min", "canonicalise", "drop_global", "local_motion"});
-  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "lambda_info", "info_loss", "lambda_style", "history_max",
+  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
   auto& d = c.data;
@@ -147,6 +147,9 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "train", "clip", t.clip);
   r.get(root, "train", "lambda_info", t.lambda_info);
   r.get(root, "train", "info_loss", t.info_loss);
+  r.get(root, "train", "bc_loss", t.bc_loss);
+  if (t.bc_loss != "std_l1" && t.bc_loss != "frame_l2")
+    throw InputError(src, "train.bc_loss must be std_l1 or frame_l2, got '" + t.bc_loss + "'");
   r.get(root, "train", "lambda_style", t.lambda_style);
   r.get(root, "train", "history_max", t.history_max);
   if (t.history_max != 0 && t.history_max < m.history)

@@ -185,12 +185,12 @@ torch::Tensor feature_statistics(const torch::Tensor& x) {
   return torch::cat({x.mean(0), (x.var(0, /*unbiased=*/false) + 1e-6).sqrt()}, 1);
 }
 
-/// L_BC: L1 between generated and expert poses in normalised space over the rolled-out
-/// horizon. L_info (fixed variance): || sg(b) - mu_phi(generated) ||^2 for the rollout under
+/// L_BC over the rolled-out horizon: L1 between generated and expert poses in normalised
+/// space, or (`frame_l2`) the mean over frames of each frame's raw Euclidean error. L_info (fixed variance): || sg(b) - mu_phi(generated) ||^2 for the rollout under
 /// the sample's own b and for one under another take's b (Eq. 3's b ~ p(b) line); or, with
 /// `contrastive`, the same likelihood normalised over the batch (an InfoNCE bound).
 Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lambda_info, double beta_kl,
-                      bool train, bool contrastive = false, double lambda_style = 0) {
+                      bool train, bool frame_l2, bool contrastive = false, double lambda_style = 0) {
   const auto& mc = m.info.config;
   const int F = mc.horizon;
   const int rolled = (F + mc.window - 1) / mc.window * mc.window;
@@ -202,7 +202,8 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
   torch::Tensor vel = m.last_velocity(batch.history);
   torch::Tensor gen = m.rollout(h, last, vel, b, rolled);
   Losses out;
-  out.bc = ((gen.narrow(1, 0, F) - batch.target).abs() / m.std).mean();
+  const torch::Tensor error = gen.narrow(1, 0, F) - batch.target;
+  out.bc = frame_l2 ? (error.pow(2).sum(2) + 1e-8).sqrt().mean() : (error.abs() / m.std).mean();
   out.kl = 0.5 * (mu.pow(2) + logvar.exp() - 1.0 - logvar).sum(1).mean();
   out.info = torch::zeros({});
   out.style = torch::zeros({});
@@ -345,11 +346,12 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
           val_sampler.sample(vrng, std::min(64, left), std::min(cfg.model.demo_length, cfg.model.history),
                              cfg.model.history));
   }
+  const bool frame_l2 = tc.bc_loss == "frame_l2";
   auto validate = [&]() {
     torch::NoGradGuard no_grad;
     double sum = 0, n = 0;
     for (const auto& vb : val_batches) {
-      sum += compute_losses(m, vb, 0, 0, false).bc.item<double>() * vb.history.size(0);
+      sum += compute_losses(m, vb, 0, 0, false, frame_l2).bc.item<double>() * vb.history.size(0);
       n += vb.history.size(0);
     }
     return sum / n;
@@ -358,7 +360,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   // Best model in memory (written to out_dir when it improves).
   auto write_best = [&](double val, int step) {
     json summary{{"data", data.summary},       {"config_file", cfg.source.string()}, {"config_yaml", cfg.yaml_text},
-                 {"info_loss", tc.info_loss},
+                 {"info_loss", tc.info_loss}, {"bc_loss", tc.bc_loss},
                  {"best_step", step},          {"best_validation_l1", val},         {"steps_planned", tc.steps},
                  {"lambda_info", tc.lambda_info}, {"lambda_style", tc.lambda_style},
                  {"history_max", tc.history_max}, {"beta_kl", tc.beta_kl},          {"seed", tc.seed}};
@@ -407,7 +409,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     const int demo_frames = demo_len(rng);
     Batch batch = train_sampler.sample(rng, tc.batch, demo_frames, history_len(rng));
     opt.zero_grad();
-    Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, tc.info_loss == "contrastive",
+    Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, frame_l2, tc.info_loss == "contrastive",
                                    tc.lambda_style);
     losses.total.backward();
     if (tc.clip > 0) torch::nn::utils::clip_grad_norm_(m.parameters(), tc.clip);

@@ -532,5 +532,42 @@ TEST(NodeIntegration, MissingOrCorruptModelIsAOneLineErrorNamingTheFile) {
   EXPECT_NE(err.find("weights.pt"), std::string::npos) << err;
 }
 
+// Every bad option value, on the command line or in the config file: one line on stderr that
+// names the option and says what is allowed, exit code 2, nothing started.
+TEST(NodeIntegration, EveryBadOptionIsOneLineNamingItAndExitsTwo) {
+  TempDir dir;
+  { std::ofstream(dir.path() / "bad.yaml") << "stride: -4\n"; }
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--name", "bad/name"}, "--name: 'bad/name': use 1-64 characters of [A-Za-z0-9_.-]"},
+      {{"--subjects", "ok", "no/slash"}, "--subjects: subject 'no/slash'"},
+      {{"--status-period", "0"}, "--status-period: must be > 0, got 0"},
+      {{"--window", "-3"}, "--window: must be > 0, got -3"},
+      {{"--threads", "65"}, "--threads: must be in [1, 64], got 65"},
+      {{"--max-message-bytes", "10"}, "--max-message-bytes: must be in [1024, 1073741824], got 10"},
+      {{"--pub-hwm", "many"}, "--pub-hwm: 'many' is not a number in [1, 1000000]"},
+      {{"--adapt-max-seconds", "-1"}, "--adapt-max-seconds: must be in [0, 3600], got -1"},
+      {{"--backend", "gpu"}, "--backend: gpu not in {eigen,torch}"},
+      {{"--no-such-flag"}, "--no-such-flag"},
+      {{"--config", (dir.path() / "bad.yaml").string()}, "bad.yaml: stride: must be >= 0, got -4"},
+  };
+  int i = 0;
+  for (const auto& [args, expected] : cases) {
+    std::vector<std::string> argv = {(kBin / "stylecast-node").string(), "--sub", "tcp://127.0.0.1:9", "--pub",
+                                     "tcp://127.0.0.1:*"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const fs::path out = dir.path() / ("out" + std::to_string(i)), err_file = dir.path() / ("err" + std::to_string(i));
+    ++i;
+    test::ChildProcess node(argv, out, err_file);
+    const auto code = node.wait_for_exit(20s);
+    ASSERT_TRUE(code.has_value()) << args[0];
+    EXPECT_EQ(*code, 2) << args[0];
+    const std::string err = read_text(err_file);
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_EQ(err.rfind("stylecast-node: error: ", 0), 0u) << err;
+    EXPECT_NE(err.find(expected), std::string::npos) << err;
+    EXPECT_EQ(err.find("terminate"), std::string::npos) << err;
+  }
+}
+
 }  // namespace
 }  // namespace stylecast

@@ -6,7 +6,7 @@
 //           exclude_styles}
 //   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min,
 //           canonicalise, drop_global, local_motion}
-//   train: {steps, batch, lr, lr_decay, lr_final, clip, lambda_info, info_loss, lambda_style,
+//   train: {steps, batch, lr, lr_decay, lr_final, clip, lambda_info, info_loss, bc_loss, lambda_style,
 //           history_max, beta_kl, validate_every, validation_samples, seed, threads,
 //           max_minutes, log_every, checkpoint_dir}
 //
@@ -58,6 +58,11 @@ struct TrainConfig {
   /// "l2": || sg(b) - mu_phi(generated) ||^2 (fixed-variance Gaussian NLL); "contrastive": that
   /// likelihood normalised over the batch's latents (InfoNCE), which also keeps b informative.
   std::string info_loss = "l2";
+  /// L_BC's form. "std_l1": L1 of each dimension over its training spread (every dimension
+  /// counts alike). "frame_l2": the Euclidean norm of each frame's raw error, averaged over
+  /// frames: the form of the H3.6M Euler-angle metric, where a low-variance angle counts as
+  /// much as its error in radians and no more. Validation uses the same form.
+  std::string bc_loss = "std_l1";
   /// Weight of L_style: the generation under another take's b must have that take's
   /// demonstration statistics (per-feature mean and spread over time of the network inputs);
   /// a non-learned critic next to L_info that q_phi cannot be fooled around (0: off).
