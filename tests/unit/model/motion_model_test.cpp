@@ -391,6 +391,27 @@ TEST(Trainer, ContrastiveInfoLossDecreases) {
   EXPECT_LT(info.back(), info.front());
 }
 
+TEST(Trainer, FrameL2BehaviourCloningIsTheMeanFrameNormAndDecreases) {
+  const fs::path dir = fresh_dir("frame_l2");
+  auto cfg = tiny_config(dir, 40, 0.0);
+  cfg.train.bc_loss = "frame_l2";
+  const auto r = train::train(cfg, synthetic_data(), dir / "model");
+  EXPECT_EQ(r.steps_done, 40);
+  const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
+  ASSERT_GE(bc.size(), 4u);
+  EXPECT_LT(bc.back(), bc.front());
+  std::ifstream model_json(dir / "model" / "model.json");
+  const std::string json((std::istreambuf_iterator<char>(model_json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("frame_l2"), std::string::npos);  // the model says how it was trained
+  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  bc_loss: l3\n";
+  try {
+    train::load_config(dir / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("bc_loss must be std_l1 or frame_l2"), std::string::npos) << e.what();
+  }
+}
+
 TEST(MotionModel, CanonicalisingModelIsInvariantToWorldPlacement) {
   // A canonicalising model predicts in the frame of the last observed pose: moving and turning
   // the input in the world moves and turns the prediction the same way.
