@@ -51,6 +51,10 @@ def main():
             if err > worst:
                 worst, worst_at = err, (frame["index"], name)
     print(f"blender: {checked} joint positions compared, max error {worst:.6f} at {worst_at}")
+    wanted = len(expected["frames"]) * len(expected["joints"])
+    if checked == 0 or checked != wanted:
+        print(f"blender: compared {checked} joint positions, expected {wanted}: nothing to judge")
+        return 3
     return 0 if worst <= tol else 1
 
 

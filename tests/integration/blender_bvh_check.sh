@@ -19,10 +19,11 @@ for c in "${cases[@]}"; do
   out="$work/blender_$name.bvh"
   "$bin/stylecast" bvh convert "$src" "$out" >/dev/null
   "$bin/stylecast" bvh positions "$out" --frames 0:300:25 --json > "$work/blender_$name.json"
-  # Tolerance: 1e-3 of the file's unit (cm for Bandai-Namco, mm for H3.6M) after float32 in Blender.
+  # Tolerance: 1e-3 of the file's unit (cm for Bandai-Namco, mm for H3.6M): Blender works in
+  # float32; measured 3.7e-4 cm (Bandai-Namco) and 2.2e-4 mm (H3.6M) on this data.
   log="$work/blender_$name.log"
   if timeout 300 blender -b --factory-startup --python "$here/blender_bvh_check.py" -- \
-       "$out" "$work/blender_$name.json" 0.01 >"$log" 2>&1; then
+       "$out" "$work/blender_$name.json" 0.001 >"$log" 2>&1; then
     grep '^blender:' "$log"
   else
     grep -E '^blender:|Error|Traceback' "$log" || tail -20 "$log"

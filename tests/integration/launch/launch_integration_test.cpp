@@ -353,9 +353,17 @@ TEST(LaunchPipeline, ScorerScoresALiveNodeAgainstZeroVelocity) {
     EXPECT_TRUE(horizon.at("zero_velocity_mm").is_number()) << horizon;
     EXPECT_GT(horizon.at("zero_velocity_mm").get<double>(), 0.0);  // a walk moves
   }
-  EXPECT_GT(total->at("window_latency_ms").at("samples").get<int>(), 0);
-  EXPECT_GE(total->at("window_latency_ms").at("mean").get<double>(), 0.0);
-  EXPECT_GT(total->at("compute_latency_ms").at("samples").get<int>(), 0);
+  // A third of a second into a walk the model is nearer the real pose than holding it still.
+  const auto& far = total->at("horizons")[2];
+  EXPECT_LT(far.at("model_mm").get<double>(), far.at("zero_velocity_mm").get<double>()) << far;
+  // Latencies are measured: a window leaves after its last frame arrived, within the 100 ms
+  // a window of 10 frames at 30 fps leaves for it (on this machine a few ms; ASan tens).
+  for (const char* latency : {"window_latency_ms", "compute_latency_ms"}) {
+    const auto& l = total->at(latency);
+    EXPECT_GT(l.at("samples").get<int>(), 0) << latency;
+    EXPECT_GT(l.at("mean").get<double>(), 0.0) << latency;
+    EXPECT_LT(l.at("mean").get<double>(), 100.0) << latency;
+  }
 }
 
 // The one-command demo runs, switches styles and prints score rows for both subjects.

@@ -186,8 +186,16 @@ TEST(LiveScorer, AStreamRestartDropsOpenWindows) {
   sut.add_prediction("S1", window(110, 10, 0.0), t0);
   for (std::uint64_t i = 0; i < 20; ++i) sut.add_observed("S1", real(i + 0, 5.0), t0);  // restarted at 0
   for (std::uint64_t i = 110; i < 120; ++i) sut.add_observed("S1", real(i, 7.0), t0);
-  const auto r = sut.report(t0);
+  auto r = sut.report(t0);
   EXPECT_EQ(r[0].horizons[0].samples, 0u);  // the old window was not matched against the new stream
+  // Positive control: a window on the restarted stream is scored against it (frame 122 at 7,
+  // predicted at 7 + 2).
+  sut.add_prediction("S1", window(120, 10, 7.0), t0);
+  for (std::uint64_t i = 120; i < 130; ++i) sut.add_observed("S1", real(i, 7.0), t0);
+  r = sut.report(t0);
+  EXPECT_EQ(r[0].horizons[0].samples, 1u);
+  EXPECT_DOUBLE_EQ(*r[0].horizons[0].model_mm, 2.0);
+  EXPECT_DOUBLE_EQ(*r[0].horizons[0].zero_velocity_mm, 0.0);  // frame 119 at 7 held still
 }
 
 TEST(LiveScorer, AWindowOfAnotherJointCountIsRejectedNotScored) {

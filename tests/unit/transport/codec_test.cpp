@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <type_traits>
+#include <variant>
 
 #include "stylecast/transport/codec.hpp"
 #include "transport_samples.hpp"
@@ -125,14 +127,27 @@ TEST(Codec, RandomlyCorruptedMessagesNeverCrashTheDecoder) {
     ASSERT_NO_THROW(sut = decode(frames)) << "trial " << trial;
     if (sut) {
       ++accepted;
+      // What is accepted is a valid message in every respect: its re-encoding decodes to the
+      // same message (no field the validator let through is lost or changed on the way).
+      const Envelope& env = sut.value();
+      std::visit(
+          [&](const auto& msg) {
+            const Multipart again = encode(frames[0], msg);
+            const auto redecoded = decode(again);
+            ASSERT_TRUE(redecoded) << "trial " << trial << ": " << redecoded.error().message;
+            const auto* same = std::get_if<std::decay_t<decltype(msg)>>(&redecoded.value().message);
+            ASSERT_NE(same, nullptr) << "trial " << trial;
+            EXPECT_EQ(same->SerializeAsString(), msg.SerializeAsString()) << "trial " << trial;
+          },
+          env.message);
     } else {
       rejected.add(sut.error().error);
     }
   }
   std::cout << "[ corrupted ] " << kTrials << " corrupted messages: " << rejected.total() << " rejected, " << accepted
             << " still valid\n";
-  EXPECT_EQ(rejected.total() + accepted, static_cast<std::uint64_t>(kTrials));
   EXPECT_GT(rejected.total(), static_cast<std::uint64_t>(kTrials / 2));
+  EXPECT_GT(accepted, 0);  // some edits land in a value and leave a valid message: checked above
 }
 
 TEST(Topic, BuildsAndParsesEveryKind) {
