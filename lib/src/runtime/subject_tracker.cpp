@@ -337,13 +337,19 @@ void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) 
   const std::uint64_t seq = msg.header().sequence();
   if (s.last_frame_index) {
     const std::uint64_t last = *s.last_frame_index;
-    if (index == last) {
+    // A restarted publisher numbers its messages from 1 again. A sequence that went back to 1,
+    // or back by more than the restart span, is a restart even when sequence 1 was lost or the
+    // new stream's first index repeats the last one. (A duplicate keeps its sequence; a late
+    // frame is a few below the last, one per frame dropped between it and its successor.)
+    const auto span = static_cast<std::uint64_t>(options_.restart_frames);
+    const bool sequence_restarted =
+        seq != 0 && seq < s.last_sequence && (seq == 1 || s.last_sequence - seq > span);
+    if (index == last && !sequence_restarted) {
       reject(s, msgs::REJECT_REASON_DUPLICATE, where + ": frame index already accepted");
       return;
     }
-    if (index < last) {
-      const bool restarted = (seq == 1 && s.last_sequence > 1) ||
-                             last - index > static_cast<std::uint64_t>(options_.restart_frames);
+    if (index <= last) {
+      const bool restarted = sequence_restarted || last - index > span;
       if (!restarted) {
         reject(s, msgs::REJECT_REASON_OUT_OF_ORDER,
                where + ": arrived after frame " + std::to_string(last) + " (dropped)");

@@ -198,13 +198,16 @@ OracleCounts replay_node_rules(const std::vector<PoseEvent>& events, std::size_t
       continue;
     }
     if (last) {
-      if (e.frame_index == *last) {
+      const bool sequence_restarted =
+          e.sequence != 0 && e.sequence < last_sequence &&
+          (e.sequence == 1 || last_sequence - e.sequence > static_cast<std::uint64_t>(restart_frames));
+      if (e.frame_index == *last && !sequence_restarted) {
         ++o.rejected[msgs::REJECT_REASON_DUPLICATE];
         continue;
       }
-      if (e.frame_index < *last) {
-        const bool restarted = (e.sequence == 1 && last_sequence > 1) ||
-                               *last - e.frame_index > static_cast<std::uint64_t>(restart_frames);
+      if (e.frame_index <= *last) {
+        const bool restarted =
+            sequence_restarted || *last - e.frame_index > static_cast<std::uint64_t>(restart_frames);
         if (!restarted) {
           ++o.rejected[msgs::REJECT_REASON_OUT_OF_ORDER];
           continue;

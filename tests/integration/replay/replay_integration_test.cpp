@@ -658,6 +658,21 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   std::printf("node resumed %.0f ms after the new simulator's first frame\n", resume_ms);
   EXPECT_LT(resume_ms, 1000.0);
   EXPECT_FALSE(procs["node1"].wait_for_exit(0ms).has_value()) << "the node died\n" << procs.log("node1");
+  // The restart was taken as one (the history reset, the old stream's windows not continued)
+  // and none of the new stream's frames was rejected as out of order or duplicate.
+  {
+    const msgs::SubjectStatus* st = nullptr;
+    ASSERT_TRUE(in.receive_until(
+        [&] {
+          st = in.subject_status("node1", "walker");
+          return st && st->history_resets() >= 1;
+        },
+        3s))
+        << procs.log("node1");
+    for (const auto& r : st->rejected())
+      EXPECT_TRUE(r.reason() != msgs::REJECT_REASON_OUT_OF_ORDER && r.reason() != msgs::REJECT_REASON_DUPLICATE)
+          << st->DebugString();
+  }
 
   // SIGKILL the node: the simulator keeps publishing; a new node picks the stream up.
   procs["node1"].send_signal(SIGKILL);

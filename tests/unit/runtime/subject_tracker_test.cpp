@@ -167,6 +167,36 @@ TEST_F(TrackerTest, PublisherRestartResetsTheHistory) {
   EXPECT_EQ(*s.last_frame_index, 1u);
 }
 
+TEST_F(TrackerTest, ARestartWhoseFirstFrameRepeatsTheLastIndexIsARestartNotADuplicate) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 10, 14);
+  sut.on_pose(pose_msg("S1", 14, 1, 0.0), t0);  // frame 14 again, but sequence 1: a new stream
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(s.history_resets, 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_DUPLICATE), 0u);
+  EXPECT_EQ(s.frames_in, 6u);
+  EXPECT_EQ(s.policy->frames_observed(), 1);
+}
+
+TEST_F(TrackerTest, ARestartWithinTheRestartSpanWhoseSequenceOneWasLostIsARestart) {
+  SubjectTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 40, 50);
+  sut.on_pose(pose_msg("S1", 41, 2, 1.0), t0);  // sequence 1 (frame 40) lost; 9 frames back
+  sut.on_pose(pose_msg("S1", 42, 3, 2.0), t0);
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_EQ(s.history_resets, 1u);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_OUT_OF_ORDER), 0u);
+  EXPECT_EQ(*s.last_frame_index, 42u);
+  EXPECT_EQ(s.policy->frames_observed(), 2);
+  // A swapped pair is still a late frame, not a restart: sequence one below the last.
+  sut.on_pose(pose_msg("S1", 44, 5, 4.0), t0);
+  sut.on_pose(pose_msg("S1", 43, 4, 3.0), t0);
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_OUT_OF_ORDER), 1u);
+  EXPECT_EQ(s.history_resets, 1u);
+}
+
 TEST_F(TrackerTest, PosesBeforeTheFirstSkeletonWaitForItAndAreReplayed) {
   TrackerOptions o = options();
   o.pending_frames = 3;
