@@ -284,8 +284,9 @@ int main(int argc, char** argv) {
                                              std::to_string(frames) + " frames in, " + std::to_string(windows) +
                                              " windows out; last status published");
     }
-    // Give ZeroMQ's I/O thread a moment to hand the last status to the socket (linger is 0).
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    // The last status goes out when the context ends (leaving this scope), which waits for
+    // the queued messages up to this long: no longer than needed, never for a gone peer.
+    pub.set_linger(std::chrono::milliseconds(500));
   } catch (const transport::TransportError& e) {
     std::cerr << "stylecast-node: error: " << e.what() << "\n";
     return 1;

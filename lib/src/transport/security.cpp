@@ -447,6 +447,10 @@ struct ZapAuthenticator::Impl {
         if (e.num() == ETERM) return;
         // EINTR: keep serving. A handshake left without an answer times out on its own
         // (ZMQ_HANDSHAKE_IVL) and is refused.
+      } catch (const std::exception&) {
+        // Out of memory reading a request, or recording a decision: nothing escapes this
+        // thread (that would end the process); the handshake without an answer is refused
+        // when it times out, and the next request is served.
       }
     }
   }

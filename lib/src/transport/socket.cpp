@@ -187,6 +187,14 @@ void Publisher::publish(std::string_view topic, const google::protobuf::Message&
   publish_raw(frames);
 }
 
+void Publisher::set_linger(std::chrono::milliseconds linger) {
+  try {
+    impl_->socket.set(zmq::sockopt::linger, static_cast<int>(linger.count()));
+  } catch (const zmq::error_t& e) {
+    rethrow(e, "set linger");
+  }
+}
+
 void Publisher::publish_raw(const Multipart& frames) {
   if (frames.empty()) throw std::invalid_argument("publish_raw: a message has at least one frame");
   try {

@@ -46,7 +46,10 @@ google::protobuf::Timestamp to_timestamp(std::chrono::steady_clock::time_point t
   return from_epoch_nanos((since + steady_to_system_offset()).count());
 }
 
-google::protobuf::Timestamp now_timestamp() { return to_timestamp(std::chrono::system_clock::now()); }
+// Steady-derived, like the capture times the simulator stamps from its frame deadlines: a
+// wall-clock step (NTP, an operator) after the first reading shows as no false latency between
+// a capture time and a publish time of this process.
+google::protobuf::Timestamp now_timestamp() { return to_timestamp(std::chrono::steady_clock::now()); }
 
 std::chrono::system_clock::time_point to_system_time(const google::protobuf::Timestamp& timestamp) {
   return std::chrono::system_clock::time_point(

@@ -233,6 +233,16 @@ TEST(Time, SteadyTimeMapsNearWallClockAndRoundTrips) {
   EXPECT_EQ(to_system_time(later) - to_system_time(t), std::chrono::milliseconds(1234));
 }
 
+TEST(Time, NowIsOnTheSteadyClockLikeTheCaptureTimes) {
+  // now_timestamp() and to_timestamp(steady) share one anchor: between them is exactly the
+  // steady time that passed, whatever the wall clock did (steps would show in system_clock).
+  const auto before = std::chrono::steady_clock::now();
+  const auto now = to_steady_time(now_timestamp());
+  const auto after = std::chrono::steady_clock::now();
+  EXPECT_LE(before, now);
+  EXPECT_LE(now, after);
+}
+
 TEST(Time, DurationsKeepTheSignOfSeconds) {
   const auto d = to_duration(std::chrono::nanoseconds(-1'250'000'000));
   EXPECT_EQ(d.seconds(), -1);

@@ -132,6 +132,11 @@ class Publisher {
   /// Sends arbitrary frames unchecked: for fault injection (stylecast-sim) and tests.
   void publish_raw(const Multipart& frames);
 
+  /// How long the end of this socket (when its Context goes, which waits for it) may take to
+  /// hand what is still queued to connected subscribers. Default 0: never wait for a peer
+  /// that may be gone. A node sets it before exiting so that its last status goes out.
+  void set_linger(std::chrono::milliseconds linger);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

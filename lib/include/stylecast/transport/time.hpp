@@ -17,7 +17,9 @@ google::protobuf::Timestamp to_timestamp(std::chrono::system_clock::time_point t
 /// to the accuracy of that one reading.
 google::protobuf::Timestamp to_timestamp(std::chrono::steady_clock::time_point time);
 
-/// Now, wall clock.
+/// Now, as to_timestamp(steady_clock::now()): wall-clock time as of this process's first
+/// reading, advancing with the steady clock (every publish_time and capture_time a stylecast
+/// process stamps), so that the intervals between its stamps never jump with the wall clock.
 google::protobuf::Timestamp now_timestamp();
 
 /// Inverse of to_timestamp(system_clock). @pre is_valid(timestamp)
