@@ -20,7 +20,7 @@ model:
   demo_length: 50        # L
   demo_min: 25
 train:
-  steps: 20000
+  steps: 11000
   batch: 32
   lr: 0.001
   lr_decay: cosine
@@ -33,7 +33,7 @@ train:
   validation_samples: 256
   seed: 1
   threads: 2
-  max_minutes: 85
+  max_minutes: 58
   log_every: 20
   checkpoint_every: 500
   checkpoint_dir: ../build/checkpoints/h36m

@@ -136,16 +136,21 @@ class Sampler {
           continue;
         }
         const int s = std::uniform_int_distribution<int>(0, T - H - F)(rng);
-        // Demonstration: L frames of the same take, disjoint from the target frames [s+H, s+H+F).
-        const int before = s + H - L + 1;  // starts 0 .. s+H-L
-        const int after = T - L - (s + H + F) + 1;  // starts s+H+F .. T-L
+        // Demonstration: L frames of the same take that tell nothing of the target frames
+        // [s+H, s+H+F): ending in or before the history, or starting a horizon after the
+        // target. A demonstration right after the target would begin where the target ends,
+        // and b would learn to carry that pose (a leak validation, with the history as the
+        // demonstration, cannot use: measured on H3.6M, KL rose to 3.5 nats while the
+        // validation error grew).
+        const int before = s + H - L + 1;               // starts 0 .. s+H-L
+        const int after = T - L - (s + H + 2 * F) + 1;  // starts s+H+2F .. T-L
         const int choices = std::max(0, before) + std::max(0, after);
         if (choices == 0) {
           if (attempt > 1000) throw std::runtime_error("sampler: no take fits the demonstration length");
           continue;
         }
         int d = std::uniform_int_distribution<int>(0, choices - 1)(rng);
-        if (d >= std::max(0, before)) d = s + H + F + (d - std::max(0, before));
+        if (d >= std::max(0, before)) d = s + H + 2 * F + (d - std::max(0, before));
         // The rows the networks read: canonical / local to the last history frame (the
         // demonstration to its first, as MotionModel::encode_behavior does).
         const kinematics::PoseSequence window = model_.model_rows(take.poses.middleRows(s, H + F), H - 1, nullptr);

@@ -534,19 +534,22 @@ TEST(SimIntegration, ExitsCleanlyOnSigintAndSigterm) {
   }
 }
 
-// By hand (a minute): the drift of the replay against the wall clock, from a subscriber.
+// The drift of the replay against the wall clock, from a subscriber: the frame index at
+// arrival stays within one frame of the wall-clock frame position, and the fitted frame rate
+// is the file's. Ten seconds in CI; the minute by hand:
 //   build/bin/test_sim_integration --gtest_also_run_disabled_tests --gtest_filter='*Drift*'
-TEST(SimIntegration, DISABLED_DriftAfterSixtySeconds) {
+void expect_no_drift(int seconds_to_run) {
   STYLECAST_REQUIRE_DATA("bandai2");
-  SimRun sim({"--bvh", bandai(kWalk).string(), "--subject", "walker", "--loop", "--duration", "61", "--quiet"});
+  SimRun sim({"--bvh", bandai(kWalk).string(), "--subject", "walker", "--loop", "--duration",
+              std::to_string(seconds_to_run + 1), "--quiet"});
   const std::string endpoint = sim.wait_for_endpoint();
   ASSERT_FALSE(endpoint.empty()) << sim.stderr_text();
   transport::Context context;
   auto subscriber = subscribe(context, endpoint, {"pose/"});
-  const auto arrivals = collect_until_exit(*subscriber, sim, 70s);
+  const auto arrivals = collect_until_exit(*subscriber, sim, std::chrono::seconds(seconds_to_run + 10));
   const auto frames = poses(arrivals, "walker");
-  ASSERT_GT(frames.size(), 1000u);
   const double frame_time = 0.0333333;  // the file's Frame Time
+  ASSERT_GT(frames.size(), static_cast<std::size_t>(seconds_to_run / frame_time * 0.9));
   const auto& [t0, first] = frames.front();
   std::vector<double> errors;  // |wall-clock frame position at arrival - frame index|, from the first frame
   for (const auto& [at, frame] : frames)
@@ -558,13 +561,19 @@ TEST(SimIntegration, DISABLED_DriftAfterSixtySeconds) {
   const auto& [t_last, last] = frames.back();
   const double final_error =
       seconds(t_last - t0) / frame_time - static_cast<double>(last.frame_index() - first.frame_index());
+  const double fitted_fps = 1.0 / fitted_period_s(frames);
   std::cout << "frames " << frames.size() << " over " << seconds(t_last - t0) << " s; frame index vs wall clock at "
             << "the end: " << final_error << " frames (" << final_error * frame_time * 1e3 << " ms); worst "
             << worst << " frames, p99 " << p99 << ", median " << errors[errors.size() / 2] << "; fitted rate "
-            << 1.0 / fitted_period_s(frames) << " fps (file " << 1.0 / frame_time << ")\n"
+            << fitted_fps << " fps (file " << 1.0 / frame_time << ")\n"
             << "sim summary: " << sim.summary().dump() << "\n";
   EXPECT_LT(std::abs(final_error), 1.0);
+  EXPECT_NEAR(fitted_fps * frame_time, 1.0, 1e-3);  // within 0.1 % of the file's rate
 }
+
+TEST(SimIntegration, NoDriftAfterTenSeconds) { expect_no_drift(10); }
+
+TEST(SimIntegration, DISABLED_DriftAfterSixtySeconds) { expect_no_drift(60); }
 
 }  // namespace
 }  // namespace stylecast::sim
