@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -65,6 +66,29 @@ void read(const std::string& path, const YAML::Node& root, const std::string& ke
     const std::string shown = n.IsScalar() ? ", not '" + n.Scalar() + "'" : ", not a list or a mapping";
     throw InputError(path, yaml::line_of(n), "bad value for '" + key + "'" + shown);
   }
+}
+
+/// "I/N" with 0 <= I < N <= 4096; throws InputError naming `where`.
+void parse_shard(const std::string& text, const std::string& where, NodeConfig& c) {
+  const auto slash = text.find('/');
+  unsigned long i = 0, n = 0;
+  std::size_t used_i = 0, used_n = 0;
+  bool ok = slash != std::string::npos && slash > 0 && slash + 1 < text.size() &&
+            std::isdigit(static_cast<unsigned char>(text[0])) && std::isdigit(static_cast<unsigned char>(text[slash + 1]));
+  if (ok) {
+    try {
+      i = std::stoul(text.substr(0, slash), &used_i);
+      n = std::stoul(text.substr(slash + 1), &used_n);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  }
+  ok = ok && used_i == slash && used_n == text.size() - slash - 1;
+  if (!ok) throw InputError(where, "'" + text + "': write the shard as I/N, e.g. 0/2 (this node's index, the node count)");
+  if (n < 1 || n > 4096 || i >= n)
+    throw InputError(where, "'" + text + "': the count N must be in [1, 4096] and the index I in [0, N-1]");
+  c.shard_index = static_cast<std::uint32_t>(i);
+  c.shard_count = static_cast<std::uint32_t>(n);
 }
 
 /// The allowed values of every setting, in words; throws InputError naming where(key).
@@ -169,6 +193,9 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "adapt-steps", c.adapt_steps, known);
     read(path, root, "adapt-max-seconds", c.adapt_max_seconds, known);
     read(path, root, "max-adapted", c.max_adapted, known);
+    std::string shard;
+    read(path, root, "shard", shard, known);
+    if (!shard.empty()) parse_shard(shard, path + ": shard", c);
   } catch (const YAML::Exception& e) {
     throw InputError(path, yaml::error_line(e), e.msg);
   }
@@ -201,6 +228,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
   std::optional<double> timeout, status_period, log_period, adapt_max_seconds;
   std::vector<std::string> subjects;
+  std::optional<std::string> shard;
   bool quiet = false;
 
   app.add_option("--config", config_file, "YAML config file (flags override it)")->type_name("FILE.yaml");
@@ -255,6 +283,10 @@ ParsedArgs parse_args(int argc, char** argv) {
                  "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
                  "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
       ->check(stylecast::cli::in_range(std::size_t{0}, std::size_t{100000}));
+  app.add_option("--shard", shard,
+                 "Serve only the subjects of shard I of N (FNV-1a of the subject id modulo N; N nodes with "
+                 "0/N .. N-1/N behind one stylecast proxy serve every subject once; default 0/1: all)")
+      ->type_name("I/N");
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
   std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
   const std::string security = "CURVE security (docs/security.md)";
@@ -300,6 +332,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (adapt_steps) c.adapt_steps = *adapt_steps;
   if (adapt_max_seconds) c.adapt_max_seconds = *adapt_max_seconds;
   if (max_adapted) c.max_adapted = *max_adapted;
+  if (shard) parse_shard(*shard, "--shard", c);
   if (curve_key) c.curve_key = *curve_key;
   if (allow_publishers) c.allow_publishers = *allow_publishers;
   if (allow_subscribers) c.allow_subscribers = *allow_subscribers;

@@ -1,6 +1,7 @@
 #pragma once
 // stylecast-node configuration: YAML file (--config) overridden by command-line flags.
 #include <chrono>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,9 @@ struct NodeConfig {
   double adapt_max_seconds = 2.0;
   /// Subjects holding an adapted decoder at once; beyond, demonstrations are served with b alone.
   std::size_t max_adapted = 32;
+  /// --shard I/N: serve the subjects whose runtime::shard_of(id, N) is I (default 0/1: all).
+  std::uint32_t shard_index = 0;
+  std::uint32_t shard_count = 1;
 };
 
 /// Parses argv; returns the config, or an exit code (0 for --help, 2 for bad usage) after

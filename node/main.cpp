@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "config.hpp"
+#include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/stop_signal.hpp"
 #include "stylecast/model/motion_model.hpp"
@@ -18,16 +19,6 @@
 #include "stylecast/transport/time.hpp"
 
 namespace {
-
-void write_endpoint_file(const std::string& path, const std::string& endpoint) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp);
-    os << endpoint << "\n";
-    if (!os) throw stylecast::InputError(path, "cannot write the endpoint file");
-  }
-  std::filesystem::rename(tmp, path);
-}
 
 // CURVE on both sockets (docs/security.md): the node is the CURVE server of the publishers its
 // SUB connects to and of the subscribers of its PUB; one authenticator answers for both.
@@ -115,6 +106,8 @@ int main(int argc, char** argv) {
   topt.subject_timeout = std::chrono::milliseconds(static_cast<long>(cfg.subject_timeout_s * 1000));
   topt.max_subjects = cfg.max_subjects;
   topt.max_adapted = cfg.max_adapted;
+  topt.shard_index = cfg.shard_index;
+  topt.shard_count = cfg.shard_count;
   runtime::SubjectTracker tracker(*predictor, topt, &library);
   tracker.set_adapter(adapter.get());
   runtime::RateLimitedLog log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000)));
@@ -150,7 +143,7 @@ int main(int argc, char** argv) {
     pub_options.send_high_water_mark = cfg.pub_hwm;
     transport::Publisher pub(context, cfg.name, pub_options);
     const std::string endpoint = pub.bind(cfg.pub);
-    if (!cfg.endpoint_file.empty()) write_endpoint_file(cfg.endpoint_file, endpoint);
+    if (!cfg.endpoint_file.empty()) stylecast::write_file_atomically(cfg.endpoint_file, endpoint + "\n");
     const std::string status_topic = transport::status_topic(cfg.name);
     const auto start_wall = transport::now_timestamp();
     const int m = cfg.window > 0 ? cfg.window : predictor->window();
@@ -160,7 +153,10 @@ int main(int argc, char** argv) {
                             ", " + predictor->backend() + "), m " + std::to_string(m) + ", horizon " +
                             std::to_string(tracker.horizon()) + ", stride " + std::to_string(tracker.stride()) +
                             ", " + std::to_string(library.size()) + " preset(s); publishing on " + endpoint +
-                            ", subscribed to " + std::to_string(cfg.sub.size()) + " endpoint(s)");
+                            ", subscribed to " + std::to_string(cfg.sub.size()) + " endpoint(s)" +
+                            (cfg.shard_count > 1 ? ", shard " + std::to_string(cfg.shard_index) + "/" +
+                                                       std::to_string(cfg.shard_count)
+                                                 : std::string()));
     if (!cfg.quiet && security.authenticator) runtime::log_line(LogLevel::kInfo, security.description);
 
     auto publish_status = [&](Clock::time_point now) {

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/latched_publisher.hpp"
@@ -36,19 +37,6 @@ std::string fixed(double value, int decimals) {
   std::ostringstream os;
   os << std::fixed << std::setprecision(decimals) << value;
   return os.str();
-}
-
-void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(temporary.string(), "cannot write");
-    out << content;
-    if (!out.flush()) throw InputError(temporary.string(), "write failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) throw InputError(path.string(), "cannot rename " + temporary.string() + " to it: " + ec.message());
 }
 
 // A style event, resolved: the message to publish (header stamped when it is sent).

@@ -99,7 +99,7 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
     STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
     STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(test_node_integration stylecast-node stylecast-sim)
+  add_dependencies(test_node_integration stylecast stylecast-node stylecast-sim)  # stylecast: proxy
   gtest_discover_tests(test_node_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
 endif()
 

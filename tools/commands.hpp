@@ -19,5 +19,6 @@ void add_score_command(CLI::App& app);     // stylecast topic score --sub EP ...
 void add_launch_commands(CLI::App& app);   // stylecast launch FILE.yaml [--duration S]
 void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --out FILE.png
 void add_keygen_command(CLI::App& app);    // stylecast keygen --out DIR --name NAME
+void add_proxy_command(CLI::App& app);     // stylecast proxy --sub EP ... --pub EP
 
 }  // namespace stylecast::tools

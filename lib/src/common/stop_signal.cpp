@@ -8,13 +8,13 @@ namespace {
 std::atomic<bool> g_stop{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
 
-extern "C" void request_stop(int) { g_stop.store(true); }
+extern "C" void stylecast_stop_handler(int) { g_stop.store(true); }
 
 }  // namespace
 
 void install_stop_handlers() {
   struct sigaction action {};
-  action.sa_handler = request_stop;
+  action.sa_handler = stylecast_stop_handler;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);

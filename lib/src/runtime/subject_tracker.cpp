@@ -119,9 +119,21 @@ SubjectTracker::SubjectTracker(const Predictor& predictor, TrackerOptions option
   if (options_.max_bridge_frames < 0) throw std::invalid_argument("max_bridge_frames must be >= 0");
   if (options_.history_style_refresh < 1) throw std::invalid_argument("history_style_refresh must be >= 1");
   if (options_.max_subjects < 1) throw std::invalid_argument("max_subjects must be >= 1");
+  if (options_.shard_count < 1 || options_.shard_index >= options_.shard_count)
+    throw std::invalid_argument("shard " + std::to_string(options_.shard_index) + "/" +
+                                std::to_string(options_.shard_count) + ": the index must be below the count");
+}
+
+std::uint32_t shard_of(std::string_view subject_id, std::uint32_t count) {
+  if (count == 0) throw std::invalid_argument("shard_of: the shard count must be >= 1");
+  return static_cast<std::uint32_t>(fnv1a64(subject_id) % count);
 }
 
 SubjectState* SubjectTracker::subject(const std::string& id, Clock::time_point now, const std::string& what) {
+  if (options_.shard_count > 1 && shard_of(id, options_.shard_count) != options_.shard_index) {
+    ++other_shard_messages_;  // another node's subject: no state, no log line
+    return nullptr;
+  }
   auto it = subjects_.find(id);
   if (it != subjects_.end()) return &it->second;
   if (subjects_.size() >= options_.max_subjects) {
@@ -640,6 +652,9 @@ msgs::NodeStatus SubjectTracker::status(Clock::time_point now) const {
   st.set_adapted_subjects(adapted);
   st.set_adapted_bytes(adapter_ ? adapted * adapter_->adapted_bytes() : 0);
   st.set_adaptations_refused(adaptations_refused_);
+  st.set_shard_index(options_.shard_index);
+  st.set_shard_count(options_.shard_count);
+  st.set_other_shard_messages(other_shard_messages_);
   return st;
 }
 

@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <thread>
 #include <vector>
 
 #include <arpa/inet.h>
@@ -481,5 +482,65 @@ std::optional<Result<Envelope, DecodeFailure>> Subscriber::receive(std::chrono::
   options.max_payload_bytes = impl_->options.max_message_bytes;
   return decode(*frames, options);
 }
+
+// ---------------------------------------------------------------------------------------
+// Proxy
+
+struct Proxy::Impl {
+  std::shared_ptr<detail::ContextState> context;  // outlives the sockets
+  zmq::socket_t frontend, backend, capture, control_in, control_out;
+  std::vector<std::string> subscriber_endpoints, publisher_endpoints;
+  std::string capture_endpoint;
+  std::thread thread;
+};
+
+Proxy::Proxy(Context& context, ProxyOptions options) : impl_(std::make_unique<Impl>()) {
+  if (options.bind_subscribers.empty()) throw std::invalid_argument("proxy: no endpoint to bind for subscribers");
+  Impl& p = *impl_;
+  p.context = context.state_;
+  p.frontend = make_socket(*p.context, zmq::socket_type::xsub, options.socket);
+  p.backend = make_socket(*p.context, zmq::socket_type::xpub, options.socket);
+  for (const auto& e : options.bind_subscribers) p.subscriber_endpoints.push_back(bind_socket(p.backend, e));
+  for (const auto& e : options.bind_publishers) p.publisher_endpoints.push_back(bind_socket(p.frontend, e));
+  for (const auto& e : options.connect_publishers) connect_socket(p.frontend, e);
+  if (!options.capture.empty()) {
+    p.capture = make_socket(*p.context, zmq::socket_type::pub, options.socket);
+    p.capture_endpoint = bind_socket(p.capture, options.capture);
+  }
+  // zmq_proxy_steerable stops on "TERMINATE" from its control socket: a PAIR over inproc.
+  static std::atomic<std::uint64_t> counter{0};
+  const std::string control = "inproc://stylecast.proxy-control." + std::to_string(counter++);
+  try {
+    p.control_in = zmq::socket_t(p.context->context, zmq::socket_type::pair);
+    p.control_in.bind(control);
+    p.control_out = zmq::socket_t(p.context->context, zmq::socket_type::pair);
+    p.control_out.set(zmq::sockopt::linger, 0);
+    p.control_out.connect(control);
+  } catch (const zmq::error_t& e) {
+    rethrow(e, "proxy control " + control);
+  }
+  // The sockets move to the proxy's thread here (a thread start is a full memory barrier) and
+  // are used by it alone until it ends.
+  p.thread = std::thread([&p] {
+    void* capture = p.capture.handle() != nullptr ? p.capture.handle() : nullptr;
+    (void)zmq_proxy_steerable(p.frontend.handle(), p.backend.handle(), capture, p.control_in.handle());
+  });
+}
+
+Proxy::~Proxy() { stop(); }
+
+void Proxy::stop() {
+  if (!impl_ || !impl_->thread.joinable()) return;
+  try {
+    (void)impl_->control_out.send(zmq::str_buffer("TERMINATE"), zmq::send_flags::none);
+  } catch (const zmq::error_t&) {
+    // The context is ending: zmq_proxy_steerable returns on its own (ETERM).
+  }
+  impl_->thread.join();
+}
+
+const std::vector<std::string>& Proxy::subscriber_endpoints() const { return impl_->subscriber_endpoints; }
+const std::vector<std::string>& Proxy::publisher_endpoints() const { return impl_->publisher_endpoints; }
+const std::string& Proxy::capture_endpoint() const { return impl_->capture_endpoint; }
 
 }  // namespace stylecast::transport

@@ -21,6 +21,7 @@
 #include "float_rounding.hpp"
 #include "process_files.hpp"
 #include "stylecast/bvh/bvh.hpp"
+#include "stylecast/common/fnv1a.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/socket.hpp"
 
@@ -532,6 +533,108 @@ TEST(NodeIntegration, MissingOrCorruptModelIsAOneLineErrorNamingTheFile) {
   EXPECT_NE(err.find("weights.pt"), std::string::npos) << err;
 }
 
+// Shards behind a proxy: one simulator with 20 subjects, stylecast proxy, two nodes with
+// --shard 0/2 and 1/2. Every subject is served by exactly the node its FNV-1a hash names, and
+// by no other; each node says its shard and how many messages of the other shard it ignored.
+// Killing node 1 stops only its subjects; a new node 1 serves them again.
+TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
+  TempDir dir;
+  const fs::path scenario = dir.path() / "crowd.yaml";
+  std::vector<std::string> ids;
+  {
+    std::ofstream os(scenario);
+    os << "subjects:\n";
+    for (int i = 0; i < 20; ++i) {
+      ids.push_back("person-" + std::to_string(i));
+      os << "  " << ids.back() << ": {bvh: " << take("walk_normal_001").string() << ", loop: true}\n";
+    }
+  }
+  auto shard = [](const std::string& id) { return static_cast<int>(fnv1a64(id) % 2); };
+  std::set<int> shards;
+  for (const auto& id : ids) shards.insert(shard(id));
+  ASSERT_EQ(shards.size(), 2u) << "both shards must have subjects";
+
+  auto start = [&](const std::string& name, std::vector<std::string> argv) {
+    argv.push_back("--endpoint-file");
+    argv.push_back((dir.path() / (name + ".ep")).string());
+    fs::remove(dir.path() / (name + ".ep"));
+    auto p = std::make_unique<test::ChildProcess>(argv, dir.path() / (name + ".out"), dir.path() / (name + ".err"));
+    const std::string ep = wait_endpoint(dir.path() / (name + ".ep"), *p, 20s);
+    if (ep.empty()) throw std::runtime_error(name + " did not start: " + read_text(dir.path() / (name + ".err")));
+    return std::make_pair(std::move(p), ep);
+  };
+  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--scenario", scenario.string(), "--pub",
+                                     "tcp://127.0.0.1:*", "--quiet"});
+  const std::string sim_ep = sim.second;
+  auto proxy = start("proxy", {(kBin / "stylecast").string(), "proxy", "--sub", sim_ep, "--pub",
+                                           "tcp://127.0.0.1:*", "--quiet"});
+  const std::string proxy_ep = proxy.second;
+  auto node = [&](int i) {
+    return start("node-" + std::to_string(i),
+                 {(kBin / "stylecast-node").string(), "--sub", proxy_ep, "--pub", "tcp://127.0.0.1:*", "--model",
+                  kModel.string(), "--shard", std::to_string(i) + "/2", "--name", "node-" + std::to_string(i),
+                  "--status-period", "0.25", "--adapt-steps", "0", "--quiet"});
+  };
+  auto node0 = node(0);
+  auto node1 = node(1);
+
+  transport::Context context;
+  transport::Subscriber sub(context);
+  sub.connect(node0.second);
+  sub.connect(node1.second);
+  sub.subscribe_prefix("prediction/");
+  sub.subscribe_prefix("status/");
+  std::map<std::string, std::map<std::string, int>> windows;  // subject -> node -> windows
+  std::map<std::string, msgs::NodeStatus> status;
+  auto receive_until = [&](const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (Clock::now() < deadline && !done()) {
+      auto r = sub.receive(50ms);
+      if (!r || !*r) continue;
+      if (auto* w = std::get_if<msgs::PredictedWindow>(&(*r)->message))
+        ++windows[w->header().subject_id()][w->header().publisher_id()];
+      if (auto* st = std::get_if<msgs::NodeStatus>(&(*r)->message)) status[st->header().publisher_id()] = *st;
+    }
+    return done();
+  };
+  auto all_served = [&](int at_least) {
+    for (const auto& id : ids)
+      if (windows[id]["node-" + std::to_string(shard(id))] < at_least) return false;
+    return true;
+  };
+  ASSERT_TRUE(receive_until([&] { return all_served(3) && status.size() == 2; }, 30s))
+      << read_text(dir.path() / "node-0.err") << read_text(dir.path() / "node-1.err");
+  for (const auto& id : ids)
+    for (const auto& [from, n] : windows[id])
+      EXPECT_EQ(from, "node-" + std::to_string(shard(id))) << id << ": " << n << " window(s) from the other shard";
+  for (int i = 0; i < 2; ++i) {
+    const msgs::NodeStatus& st = status["node-" + std::to_string(i)];
+    EXPECT_EQ(st.shard_index(), static_cast<std::uint32_t>(i));
+    EXPECT_EQ(st.shard_count(), 2u);
+    EXPECT_GT(st.other_shard_messages(), 0u);
+    for (const auto& subject : st.subjects()) EXPECT_EQ(shard(subject.subject_id()), i) << subject.subject_id();
+  }
+
+  // Node 1 killed: shard 0 keeps its windows, shard 1 gets none; a new node 1 takes over.
+  node1.first->send_signal(SIGKILL);
+  ASSERT_TRUE(node1.first->wait_for_exit(5s).has_value());
+  receive_until([] { return false; }, 300ms);  // what node 1 sent before it died
+  windows.clear();
+  receive_until([] { return false; }, 1500ms);
+  for (const auto& id : ids) {
+    if (shard(id) == 0) {
+      EXPECT_GT(windows[id]["node-0"], 0) << id;
+    } else {
+      EXPECT_EQ(windows[id].size(), 0u) << id;
+    }
+  }
+  auto node1b = node(1);
+  sub.connect(node1b.second);
+  windows.clear();
+  EXPECT_TRUE(receive_until([&] { return all_served(2); }, 20s)) << read_text(dir.path() / "node-1.err");
+  EXPECT_FALSE(proxy.first->wait_for_exit(0ms).has_value()) << read_text(dir.path() / "proxy.err");
+}
+
 // Every bad option value, on the command line or in the config file: one line on stderr that
 // names the option and says what is allowed, exit code 2, nothing started.
 TEST(NodeIntegration, EveryBadOptionIsOneLineNamingItAndExitsTwo) {
@@ -548,6 +651,8 @@ TEST(NodeIntegration, EveryBadOptionIsOneLineNamingItAndExitsTwo) {
       {{"--adapt-max-seconds", "-1"}, "--adapt-max-seconds: must be in [0, 3600], got -1"},
       {{"--backend", "gpu"}, "--backend: gpu not in {eigen,torch}"},
       {{"--no-such-flag"}, "--no-such-flag"},
+      {{"--shard", "2/2"}, "--shard: '2/2': the count N must be in [1, 4096] and the index I in [0, N-1]"},
+      {{"--shard", "half"}, "--shard: 'half': write the shard as I/N"},
       {{"--config", (dir.path() / "bad.yaml").string()}, "bad.yaml: stride: must be >= 0, got -4"},
   };
   int i = 0;

@@ -49,6 +49,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stylecast/msgs/pose.pb.h"
@@ -87,7 +88,15 @@ struct TrackerOptions {
   /// each); a demonstration beyond either is served with b alone, counted as refused.
   std::size_t max_adapted = 32;
   std::size_t max_adapted_bytes = std::size_t{64} << 20;
+  /// Sharding: only subjects with shard_of(id, shard_count) == shard_index are tracked; the
+  /// messages of the others are counted and dropped before any state is kept for them.
+  std::uint32_t shard_index = 0;
+  std::uint32_t shard_count = 1;
 };
+
+/// The shard (0 .. count-1) of a subject id: FNV-1a 64 of the id modulo count, the same on
+/// every machine, so that N nodes with --shard 0/N .. N-1/N serve each subject exactly once.
+std::uint32_t shard_of(std::string_view subject_id, std::uint32_t count);
 
 /// Where a subject's style comes from now.
 struct StyleInUse {
@@ -224,6 +233,8 @@ class SubjectTracker {
   std::uint64_t subjects_dropped() const { return subjects_dropped_; }
   /// Messages not examined because they named a subject beyond max_subjects.
   std::uint64_t subjects_refused() const;
+  /// Messages of subjects in other shards (TrackerOptions::shard_count), ignored.
+  std::uint64_t other_shard_messages() const { return other_shard_messages_; }
   /// Serialized bytes now held for skeletons (pending poses and demonstrations).
   std::size_t pending_bytes() const { return pending_bytes_; }
   /// Status of everything (header left to the caller).
@@ -262,6 +273,7 @@ class SubjectTracker {
   std::map<msgs::RejectReason, ReasonCount> unattributed_;
   std::deque<msgs::SubjectStatus> dropped_;
   std::uint64_t subjects_dropped_ = 0;
+  std::uint64_t other_shard_messages_ = 0;
   std::size_t pending_bytes_ = 0;
   LatencyWindow all_latency_;
   std::vector<Notice> notices_;

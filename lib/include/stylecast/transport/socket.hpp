@@ -18,6 +18,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 #include <string_view>
 
 #include "stylecast/common/result.hpp"
@@ -89,6 +90,7 @@ class Context {
   friend class Publisher;
   friend class Subscriber;
   friend class ZapAuthenticator;
+  friend class Proxy;
   std::shared_ptr<detail::ContextState> state_;
 };
 
@@ -194,6 +196,43 @@ class Subscriber {
   static constexpr std::chrono::milliseconds kHandshakeRetryFirst{500};
   static constexpr std::chrono::milliseconds kHandshakeRetryMax{10000};
   static constexpr std::size_t kMaxKeptFrames = 8;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Where many publishers and many subscribers meet: libzmq's own zmq_proxy between an XSUB
+/// socket (publishers; it connects to them as a node does, and can bind for publishers that
+/// connect) and an XPUB socket bound for subscribers, whose subscriptions travel up to the
+/// publishers, so each one still sends only what someone asked for. Messages pass unchanged
+/// (no decoding); a capture PUB socket, when bound, gets a copy of everything the publishers
+/// send, for `stylecast topic echo|hz|list`. Runs in its own thread until stop().
+struct ProxyOptions {
+  std::vector<std::string> connect_publishers;  ///< XSUB connects to these (publishers bind)
+  std::vector<std::string> bind_publishers;     ///< XSUB binds these (publishers connect)
+  std::vector<std::string> bind_subscribers;    ///< XPUB binds these (at least one)
+  std::string capture;                          ///< PUB bound here gets a copy of everything (empty: none)
+  /// HWMs and the message size bound on both sides (CURVE is not offered by the proxy).
+  SocketOptions socket;
+};
+
+class Proxy {
+ public:
+  /// Binds and connects everything, then starts forwarding. Throws TransportError (a bad or
+  /// busy endpoint, naming it) or std::invalid_argument (no subscriber endpoint).
+  Proxy(Context& context, ProxyOptions options);
+  ~Proxy();  ///< stop()
+  Proxy(const Proxy&) = delete;
+  Proxy& operator=(const Proxy&) = delete;
+
+  /// The bound endpoints, wildcard ports resolved (tcp://127.0.0.1:* -> the port taken).
+  const std::vector<std::string>& subscriber_endpoints() const;
+  const std::vector<std::string>& publisher_endpoints() const;
+  const std::string& capture_endpoint() const;
+
+  /// Ends forwarding and joins the thread; idempotent.
+  void stop();
 
  private:
   struct Impl;
