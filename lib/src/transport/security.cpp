@@ -28,6 +28,9 @@ namespace {
 
 constexpr std::size_t kZ85KeyLength = 40;
 constexpr std::size_t kBinaryKeyLength = 32;
+// Curve25519's all-zero point has low order: a shared secret computed with it is zero, so a
+// handshake "as" that key needs no secret at all. Never a key anyone should hold or list.
+constexpr const char* kZeroKeyProblem = "an all-zero key (a low-order point: anyone can complete a handshake with it)";
 constexpr const char* kZapEndpoint = "inproc://zeromq.zap.01";
 
 std::string trim(std::string_view text) {
@@ -103,6 +106,7 @@ KeyFile parse_key_file(const std::string& source, std::istream& in, const std::s
       throw InputError(source, it->second.line,
                        name + ": expected 40 characters of Z85 (a CURVE key, as stylecast keygen writes), got " +
                            std::to_string(it->second.value.size()) + " characters");
+    if (is_all_zero_key(it->second.value)) throw InputError(source, it->second.line, name + ": " + kZeroKeyProblem);
     return &it->second;
   };
   KeyFile file;
@@ -185,6 +189,14 @@ bool is_z85_key(std::string_view text) {
   const std::string terminated(text);
   std::uint8_t binary[kBinaryKeyLength];
   return zmq_z85_decode(binary, terminated.c_str()) != nullptr;
+}
+
+bool is_all_zero_key(std::string_view text) {
+  if (text.size() != kZ85KeyLength) return false;
+  const std::string terminated(text);
+  std::uint8_t binary[kBinaryKeyLength];
+  if (zmq_z85_decode(binary, terminated.c_str()) == nullptr) return false;
+  return std::all_of(std::begin(binary), std::end(binary), [](std::uint8_t b) { return b == 0; });
 }
 
 CurveKeyPair generate_curve_key_pair() {
@@ -297,6 +309,7 @@ AllowList AllowList::load(const fs::path& path) {
                        "expected a 40-character Z85 public key (then optionally a name), got '" + key.substr(0, 60) +
                            "' (" + std::to_string(key.size()) + " characters)");
     }
+    if (is_all_zero_key(key)) throw InputError(path.string(), line_number, kZeroKeyProblem);
     std::getline(words >> std::ws, name);
     name = trim(name);
     list.add(key, name.empty() ? path.stem().string() + ":" + std::to_string(line_number) : name);
@@ -307,6 +320,7 @@ AllowList AllowList::load(const fs::path& path) {
 
 void AllowList::add(const std::string& public_key, const std::string& name) {
   if (!is_z85_key(public_key)) throw std::invalid_argument("AllowList::add: not a 40-character Z85 key");
+  if (is_all_zero_key(public_key)) throw std::invalid_argument(std::string("AllowList::add: ") + kZeroKeyProblem);
   keys_.emplace(public_key, name);
 }
 
@@ -381,6 +395,10 @@ struct ZapAuthenticator::Impl {
       d.reason = "mechanism " + d.mechanism + " is not accepted (CURVE only)";
     } else if (request.size() != 7 || request[6].size() != kBinaryKeyLength) {
       d.reason = "malformed CURVE credentials";
+    } else if (std::all_of(request[6].data<std::uint8_t>(), request[6].data<std::uint8_t>() + kBinaryKeyLength,
+                           [](std::uint8_t b) { return b == 0; })) {
+      d.public_key = z85_of(request[6].data());
+      d.reason = kZeroKeyProblem;
     } else {
       d.public_key = z85_of(request[6].data());
       const Policy* policy = policy_for(d.domain);

@@ -43,6 +43,9 @@ void check_key(const std::string& key, const char* what) {
   if (!is_z85_key(key))
     throw std::invalid_argument(std::string("CurveOptions::") + what + ": expected a 40-character Z85 CURVE key, got " +
                                 std::to_string(key.size()) + " characters");
+  if (is_all_zero_key(key))
+    throw std::invalid_argument(std::string("CurveOptions::") + what +
+                                ": an all-zero key (a low-order point: anyone can complete a handshake with it)");
 }
 
 void apply_curve(zmq::socket_t& socket, const CurveOptions& curve) {

@@ -145,6 +145,20 @@ TEST(KeyFiles, BadFilesNameTheFileAndLine) {
     const std::string what = input_error([&] { read_key_file(dir.path() / c.name); });
     EXPECT_NE(what.find(c.expected), std::string::npos) << c.name << ": " << what;
   }
+  // The all-zero key: valid Z85, but a low-order point anyone can complete a handshake as.
+  const std::string zero(40, '0');
+  ASSERT_TRUE(is_z85_key(zero));
+  ASSERT_TRUE(is_all_zero_key(zero));
+  EXPECT_FALSE(is_all_zero_key(keys.public_key));
+  write_text(dir.path() / "zero.key", "curve\n    public-key = \"" + zero + "\"\n");
+  const std::string zero_file = input_error([&] { read_key_file(dir.path() / "zero.key"); });
+  EXPECT_NE(zero_file.find("zero.key:2: public-key: an all-zero key"), std::string::npos) << zero_file;
+  write_text(dir.path() / "zero-list.txt", keys.public_key + "\n" + zero + " nobody\n");
+  const std::string zero_list = input_error([&] { AllowList::load(dir.path() / "zero-list.txt"); });
+  EXPECT_NE(zero_list.find("zero-list.txt:2: an all-zero key"), std::string::npos) << zero_list;
+  AllowList list;
+  EXPECT_THROW(list.add(zero, "nobody"), std::invalid_argument);
+
   const std::string missing = input_error([&] { read_key_file(dir.path() / "absent.key"); });
   EXPECT_NE(missing.find("absent.key: cannot open"), std::string::npos) << missing;
   const std::string directory = input_error([&] { read_key_file(dir.path()); });

@@ -43,6 +43,9 @@ bool curve_available();
 
 /// True for the 40-character Z85 text of a 32-byte key.
 bool is_z85_key(std::string_view text);
+/// A Z85 key of 32 zero bytes: refused as a key file's key, in an allow-list and in a
+/// handshake (a low-order point: a handshake as that key needs no secret).
+bool is_all_zero_key(std::string_view text);
 
 struct CurveKeyPair {
   std::string public_key;  ///< Z85
