@@ -459,8 +459,11 @@ std::optional<Multipart> Subscriber::receive_raw(std::chrono::milliseconds timeo
   for (;;) {
     impl_->restore_dropped_connections();
     if (std::optional<Multipart> frames = impl_->read_queued()) {
-      // ZeroMQ filters by prefix only; drop what an exact subscription does not want.
+      // ZeroMQ filters by prefix only; drop what an exact subscription does not want. Past
+      // the deadline the caller gets control back even while such messages keep coming (a
+      // flood of them must not keep a node from computing its windows).
       if (impl_->wanted(frames->front())) return frames;
+      if (Clock::now() >= deadline) return std::nullopt;
       continue;
     }
     const Clock::time_point now = Clock::now();

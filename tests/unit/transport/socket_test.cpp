@@ -5,7 +5,9 @@
 #include <netdb.h>
 #include <sys/socket.h>
 
+#include <atomic>
 #include <chrono>
+#include <thread>
 #include <regex>
 
 #include "stylecast/transport/socket.hpp"
@@ -130,6 +132,39 @@ TEST(Socket, ExactSubscriptionIgnoresLongerTopicsWithThePrefix) {
   auto first = all.receive(1s);
   ASSERT_TRUE(first && *first);
   EXPECT_EQ((*first)->topic.name, "S10");
+}
+
+TEST(Socket, AFloodOfUnwantedTopicsDoesNotHoldAReceiveBeyondItsTimeout) {
+  // S10 matches the exact subscription S1 as a ZeroMQ prefix: every such message reaches the
+  // subscriber and is dropped there. A receive must still return by its deadline while they
+  // keep coming, or a node under such a flood would compute no windows.
+  Context context;
+  Publisher pub(context, "flood");
+  pub.bind("inproc://flood");
+  Subscriber sut(context);
+  sut.connect("inproc://flood");
+  sut.subscribe(pose_topic("S1"));
+  msgs::PoseFrame s10 = test::sample_pose_msg();
+  s10.mutable_header()->set_subject_id("S10");
+  const msgs::PoseFrame s1 = test::sample_pose_msg();
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("S1"), s1); }));
+  drain(sut);
+  std::atomic<bool> stop{false};
+  std::atomic<long> sent{0};
+  const auto flood_end = Clock::now() + 3s;  // bounded: without the deadline check the test ends too
+  std::thread flood([&] {  // the publisher is used by this thread alone from here on
+    while (!stop.load() && Clock::now() < flood_end) {
+      pub.publish(pose_topic("S10"), s10);
+      sent.fetch_add(1);
+    }
+  });
+  while (sent.load() < 1000) std::this_thread::yield();
+  const auto t0 = Clock::now();
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(sut.receive_raw(20ms).has_value());
+  const auto elapsed = Clock::now() - t0;
+  stop = true;
+  flood.join();
+  EXPECT_LT(elapsed, 1s) << "five 20-ms receives took " << std::chrono::duration<double>(elapsed).count() << " s";
 }
 
 TEST(Socket, MalformedMessageIsATypedErrorAndTheSocketKeepsWorking) {
