@@ -38,10 +38,20 @@ Problem check_finite(double value, const std::string& field) {
   return std::nullopt;
 }
 
+// A position of the input (root, bone offset, demonstration root): finite and within
+// kMaxCoordinate, so that float32 windows still resolve it and nothing downstream overflows.
+Problem check_coordinate(double value, const std::string& field) {
+  if (auto p = check_finite(value, field)) return p;
+  if (std::abs(value) > kMaxCoordinate)
+    return problem(DecodeError::kOutOfRange, field + " is " + number(value) + ", beyond +-" + number(kMaxCoordinate) +
+                                                 " (the stream's units)");
+  return std::nullopt;
+}
+
 Problem check_vector3(const msgs::Vector3& v, const std::string& field) {
-  if (auto p = check_finite(v.x(), field + ".x")) return p;
-  if (auto p = check_finite(v.y(), field + ".y")) return p;
-  return check_finite(v.z(), field + ".z");
+  if (auto p = check_coordinate(v.x(), field + ".x")) return p;
+  if (auto p = check_coordinate(v.y(), field + ".y")) return p;
+  return check_coordinate(v.z(), field + ".z");
 }
 
 Problem check_all_finite(const google::protobuf::RepeatedField<double>& values, const std::string& field) {
@@ -271,7 +281,8 @@ std::optional<DecodeFailure> validate(const msgs::PoseClip& m, std::string_view 
   if (auto p = check_size(m.rotations_wxyz(), 4 * frames * m.joint_count(), field + ".rotations_wxyz",
                           "4 * joint_count * frame_count"))
     return p;
-  if (auto p = check_all_finite(m.root_positions(), field + ".root_positions")) return p;
+  for (int i = 0; i < m.root_positions_size(); ++i)
+    if (auto p = check_coordinate(m.root_positions(i), field + ".root_positions[" + std::to_string(i) + "]")) return p;
   return check_quaternions(m.rotations_wxyz(), field + ".rotations_wxyz");
 }
 

@@ -149,6 +149,12 @@ std::vector<MalformedCase> malformed_cases() {
       {"unspecified up axis", skeleton([](auto& m) { m.set_up_axis(msgs::UP_AXIS_UNSPECIFIED); }), E::kOutOfRange},
       {"translation joint out of range", skeleton([](auto& m) { m.set_translation_joint(4); }), E::kOutOfRange},
       {"negative frame time", skeleton([](auto& m) { m.set_frame_time_s(-0.01); }), E::kOutOfRange},
+      {"huge finite root", pose([](auto& m) { m.mutable_root_position()->set_x(1e20); }), E::kOutOfRange},
+      {"huge finite bone offset", skeleton([](auto& m) { m.mutable_joints(1)->mutable_offset()->set_y(-1e30); }),
+       E::kOutOfRange},
+      {"huge finite demonstration root",
+       demo([](auto& m) { m.mutable_demonstration()->set_root_positions(1, 3e7); }), E::kOutOfRange},
+      {"huge quaternion component", pose([](auto& m) { m.set_rotations_wxyz(0, 1e30); }), E::kOutOfRange},
       {"zero clip frame time", demo([](auto& m) { m.mutable_demonstration()->set_frame_time_s(0.0); }),
        E::kOutOfRange},
       {"style name too long", demo([](auto& m) { m.set_style_name(std::string(65, 'x')); }), E::kOutOfRange},
@@ -177,6 +183,12 @@ std::vector<MalformedCase> malformed_cases() {
        status([](auto& m) { m.add_subjects()->set_subject_id(test::kSampleSubject); }), E::kInconsistent},
   };
   return cases;
+}
+
+TEST(MalformedInput, LargePositionsWithinTheBoundAreAccepted) {
+  // The positive control of the "huge finite" cases: 9.9 km in cm is a position like any other.
+  EXPECT_TRUE(decode(pose([](auto& m) { m.mutable_root_position()->set_x(-9.9e5); })));
+  EXPECT_TRUE(decode(demo([](auto& m) { m.mutable_demonstration()->set_root_positions(1, 9.9e5); })));
 }
 
 TEST(MalformedInput, EveryCaseGivesItsDecodeError) {

@@ -35,6 +35,10 @@ inline constexpr std::uint32_t kMaxJoints = 1024;
 /// How far a quaternion's norm may be from 1 before it is rejected (float32 producers are
 /// well within; an all-zero or garbage quaternion is not).
 inline constexpr double kQuaternionNormTolerance = 1e-3;
+/// Largest |coordinate| of an input position (root, bone offset, demonstration root), in the
+/// stream's units: 10 km in cm. Beyond it a frame is OUT_OF_RANGE: float32 windows would no
+/// longer resolve a centimetre, and a 1e20 root would reach the model as it is.
+inline constexpr double kMaxCoordinate = 1e6;
 
 /// Why a message was rejected. Mirrors msgs::RejectReason 1..11 (to_reject_reason).
 enum class DecodeError {
