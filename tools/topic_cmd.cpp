@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstdint>
 #include <iostream>
@@ -21,6 +20,7 @@
 
 #include "commands.hpp"
 #include "stylecast/common/cli.hpp"
+#include "stylecast/common/stop_signal.hpp"
 #include "stylecast/transport/message_summary.hpp"
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
@@ -44,34 +44,12 @@ constexpr auto kPollInterval = std::chrono::milliseconds(100);   // longest wait
 constexpr auto kSilenceHint = std::chrono::seconds(3);            // when "nothing received yet" is said
 
 // ---------------------------------------------------------------------------------------
-// Ctrl-C and SIGTERM: a flag the loops poll. SA_RESETHAND: a second Ctrl-C kills at once.
-
-volatile std::sig_atomic_t g_stop_requested = 0;
-extern "C" void request_stop(int) { g_stop_requested = 1; }
+// Ctrl-C and SIGTERM: the process's stop flag (common/stop_signal.hpp), which the loops poll.
 
 class StopSignals {
  public:
-  StopSignals() {
-    g_stop_requested = 0;
-    struct sigaction action{};
-    action.sa_handler = request_stop;
-    sigemptyset(&action.sa_mask);
-    action.sa_flags = SA_RESETHAND;
-    sigaction(SIGINT, &action, &old_int_);
-    sigaction(SIGTERM, &action, &old_term_);
-  }
-  ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
-
-  bool requested() const { return g_stop_requested != 0; }
-
- private:
-  struct sigaction old_int_{};
-  struct sigaction old_term_{};
+  StopSignals() { install_stop_handlers(); }
+  bool requested() const { return stop_requested().load(); }
 };
 
 // ---------------------------------------------------------------------------------------

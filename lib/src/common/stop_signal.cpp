@@ -16,6 +16,7 @@ void install_stop_handlers() {
   struct sigaction action {};
   action.sa_handler = stylecast_stop_handler;
   sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the process at once
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
 }
