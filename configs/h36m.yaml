@@ -20,20 +20,19 @@ model:
   demo_length: 50        # L
   demo_min: 25
 train:
-  steps: 11000
+  steps: 6500
   batch: 32
   lr: 0.001
   lr_decay: cosine
   lr_final: 0.05
   clip: 1.0
   lambda_info: 0.1
-  bc_loss: frame_l2       # the Euler metric's form: each frame's raw angle error, one norm
   beta_kl: 0.001
-  validate_every: 250
+  validate_every: 100
   validation_samples: 256
   seed: 1
-  threads: 2
-  max_minutes: 58
+  threads: 1
+  max_minutes: 80
   log_every: 20
-  checkpoint_every: 500
+  checkpoint_every: 200
   checkpoint_dir: ../build/checkpoints/h36m

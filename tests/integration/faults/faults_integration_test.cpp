@@ -544,8 +544,16 @@ TEST(FaultsIntegration, AFloodOfSubjectIdsIsCappedCountedAndCostsBoundedMemory) 
 // ---------------------------------------------------------------------------------------
 // 3. Stalled and slow subscribers on the predictions.
 
-TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNodesMemory) {
-  SKIP_WITHOUT_DATA_OR_MODEL();
+/// The node's memory growth while a subscriber never reads, for a --pub-hwm; with
+/// `check_others`, the healthy and slow subscribers' expectations too.
+struct StalledRun {
+  long rss_growth_kib = 0;
+  double queue_kib = 0;   ///< what --pub-hwm windows weigh
+  double backlog_kib = 0; ///< what the stalled subscriber missed over the measured span
+};
+
+StalledRun run_with_a_stalled_subscriber(int hwm, bool check_others) {
+  StalledRun out;
   Processes procs;
   const std::vector<std::string> subjects = {"a", "b"};
   const fs::path scenario = procs.file("two.yaml");
@@ -556,9 +564,8 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
   }
   const std::string sim_ep = procs.start_sim({"--scenario", scenario.string()});
   // Windows of 30 frames, one per frame per subject: 60 windows (about 2.3 MB) a second.
-  constexpr int kHwm = 100;
   const std::string node_ep =
-      procs.start_node({sim_ep}, {"--stride", "1", "--horizon", "30", "--pub-hwm", std::to_string(kHwm)});
+      procs.start_node({sim_ep}, {"--stride", "1", "--horizon", "30", "--pub-hwm", std::to_string(hwm)});
 
   // The stalled subscriber connects and never reads (its own queue holds one message; the
   // kernel's socket buffers fill, then the node's queue for it).
@@ -603,7 +610,7 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
       window_bytes = frames[2].size();
     }
   };
-  ASSERT_TRUE(healthy.receive_until(
+  EXPECT_TRUE(healthy.receive_until(
       [&] {
         for (const auto& s : subjects)
           if (received[s].size() < 30) return false;
@@ -611,15 +618,29 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
       },
       20s))
       << procs.log("node");
-  // Time for the stalled subscriber's buffers to fill (several MB at 2.3 MB/s), then measure.
-  healthy.receive_for(4s);
+  // The stalled subscriber's kernel buffers fill first (several MB at 2.3 MB/s): measure from
+  // when the node's RSS has held still for a second (at most 8 s), so that the measured growth
+  // is the node's own queue.
+  {
+    long previous = rss_kib(procs["node"].pid()).value_or(0);
+    for (int i = 0; i < 8; ++i) {
+      healthy.receive_for(1s);
+      const long now = rss_kib(procs["node"].pid()).value_or(0);
+      if (std::abs(now - previous) < 1024) break;
+      previous = now;
+    }
+  }
   const long rss_start = rss_kib(procs["node"].pid()).value_or(0);
   const SysClock::time_point from = SysClock::now();
   latency_ms.clear();
   healthy.receive_for(10s);
   const SysClock::time_point to = SysClock::now();
   const long rss_end = rss_kib(procs["node"].pid()).value_or(0);
-  ASSERT_FALSE(procs["node"].wait_for_exit(0ms).has_value()) << "the node died\n" << procs.log("node");
+  EXPECT_FALSE(procs["node"].wait_for_exit(0ms).has_value()) << "the node died\n" << procs.log("node");
+  out.rss_growth_kib = rss_end - rss_start;
+  out.queue_kib = hwm * static_cast<double>(window_bytes) / 1024.0;
+  out.backlog_kib = 10.0 * 30 * static_cast<double>(subjects.size()) * static_cast<double>(window_bytes) / 1024.0;
+  if (!check_others) return out;
 
   // The healthy subscriber got every subject's windows at the frame rate, without a stall.
   for (const auto& s : subjects) {
@@ -631,20 +652,36 @@ TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNod
       EXPECT_LT(ms(in_span[i] - in_span[i - 1]), 500.0 * kSlowdown) << s;
   }
   std::sort(latency_ms.begin(), latency_ms.end());
-  ASSERT_FALSE(latency_ms.empty());
+  if (latency_ms.empty()) {
+    ADD_FAILURE() << "no window reached the healthy subscriber";
+    return out;
+  }
   const double p99 = latency_ms[latency_ms.size() * 99 / 100];
   EXPECT_LT(p99, 250.0 * kSlowdown);
-  // The backlog of the stalled subscriber (10 s of windows, about 23 MB) did not pile up in the
-  // node: its queue holds at most --pub-hwm windows. (With --pub-hwm 1000000 instead, this
-  // fails: the node grows by the backlog.)
-  const double queue_kib = kHwm * static_cast<double>(window_bytes) / 1024.0;
   std::printf("window %zu bytes; capture -> healthy receipt p50 %.1f ms p99 %.1f ms; node VmRSS %ld -> %ld KiB "
               "over 10 s (pub-hwm queue at most %.0f KiB); the slow subscriber took %d\n",
-              window_bytes, latency_ms[latency_ms.size() / 2], p99, rss_start, rss_end, queue_kib, slow_got.load());
-  if (!kSanitized) {
-    EXPECT_LT(rss_end - rss_start, static_cast<long>(queue_kib) + 8 * 1024) << "KiB";
-  }
+              window_bytes, latency_ms[latency_ms.size() / 2], p99, rss_start, rss_end, out.queue_kib,
+              slow_got.load());
   EXPECT_GT(slow_got.load(), 10);
+  return out;
+}
+
+TEST(FaultsIntegration, StalledAndSlowSubscribersNeitherDelayOthersNorGrowTheNodesMemory) {
+  SKIP_WITHOUT_DATA_OR_MODEL();
+  // The backlog of the stalled subscriber (10 s of windows, about 23 MB) does not pile up in the
+  // node: its queue holds at most --pub-hwm windows.
+  const StalledRun bounded = run_with_a_stalled_subscriber(100, true);
+  if (!kSanitized) {
+    EXPECT_LT(bounded.rss_growth_kib, static_cast<long>(bounded.queue_kib) + 8 * 1024) << "KiB";
+  }
+  // Negative control: without the bound (--pub-hwm 1000000) the same measurement sees the node
+  // grow by a good part of the backlog, so the check above can fail.
+  const StalledRun unbounded = run_with_a_stalled_subscriber(1000000, false);
+  std::printf("negative control, --pub-hwm 1000000: node grew %ld KiB over 10 s (backlog %.0f KiB)\n",
+              unbounded.rss_growth_kib, unbounded.backlog_kib);
+  if (!kSanitized) {
+    EXPECT_GT(unbounded.rss_growth_kib, static_cast<long>(unbounded.backlog_kib / 3)) << "KiB";
+  }
 }
 
 }  // namespace

@@ -518,7 +518,7 @@ TEST(MotionModel, UntrainedLocalMotionModelIsZeroVelocity) {
 }
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
-  for (const char* name : {"h36m.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
+  for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
                            "bandai-locomotion-unseen.yaml", "test-tiny.yaml"}) {
     const auto c = train::load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
