@@ -1,9 +1,9 @@
 #pragma once
-// A child process for multi-process tests: started with posix_spawn, its stdout and stderr
-// sent to files, and killed and reaped by the destructor, so that no process outlives a test
-// even when an assertion returns early.
+// A child process for multi-process tests: started with fork and exec, its stdout and stderr
+// sent to files, killed and reaped by the destructor, and killed by the kernel when the test
+// process dies (PR_SET_PDEATHSIG), so that no process outlives a test, even one that aborts.
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -28,16 +28,48 @@ class ChildProcess {
   /// Throws std::runtime_error when the process cannot be spawned.
   ChildProcess(const std::vector<std::string>& argv, const std::filesystem::path& stdout_file,
                const std::filesystem::path& stderr_file) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     std::vector<char*> args;
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) throw std::runtime_error("posix_spawn " + argv[0] + ": " + std::strerror(rc));
+    const std::string out_path = stdout_file.string(), err_path = stderr_file.string();
+    // exec's errno comes back through a close-on-exec pipe: EOF means the program runs.
+    int report[2];
+    if (::pipe2(report, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe2: ") + std::strerror(errno));
+    const pid_t parent = ::getpid();
+    pid_ = ::fork();
+    if (pid_ < 0) {
+      const int e = errno;
+      ::close(report[0]);
+      ::close(report[1]);
+      throw std::runtime_error("fork " + argv[0] + ": " + std::strerror(e));
+    }
+    if (pid_ == 0) {
+      // The child, until exec: async-signal-safe calls only. It dies with the test process
+      // (even one that aborts, whose destructors never run), so nothing outlives a test.
+      ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (::getppid() != parent) ::_exit(127);
+      const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (out >= 0) ::dup2(out, STDOUT_FILENO);
+      if (err >= 0) ::dup2(err, STDERR_FILENO);
+      ::execve(args[0], args.data(), environ);
+      const int e = errno;
+      (void)!::write(report[1], &e, sizeof e);
+      ::_exit(127);
+    }
+    ::close(report[1]);
+    int exec_errno = 0;
+    ssize_t n = 0;
+    do {
+      n = ::read(report[0], &exec_errno, sizeof exec_errno);
+    } while (n < 0 && errno == EINTR);
+    ::close(report[0]);
+    if (n == static_cast<ssize_t>(sizeof exec_errno)) {
+      int status = 0;
+      ::waitpid(pid_, &status, 0);
+      pid_ = -1;
+      throw std::runtime_error("exec " + argv[0] + ": " + std::strerror(exec_errno));
+    }
   }
 
   ~ChildProcess() {
