@@ -528,8 +528,8 @@ Proxy::Proxy(Context& context, ProxyOptions options) : impl_(std::make_unique<Im
   // The sockets move to the proxy's thread here (a thread start is a full memory barrier) and
   // are used by it alone until it ends.
   p.thread = std::thread([&p] {
-    void* capture = p.capture.handle() != nullptr ? p.capture.handle() : nullptr;
-    (void)zmq_proxy_steerable(p.frontend.handle(), p.backend.handle(), capture, p.control_in.handle());
+    // No --capture: the socket was never made and its handle is null, which zmq_proxy takes as none.
+    (void)zmq_proxy_steerable(p.frontend.handle(), p.backend.handle(), p.capture.handle(), p.control_in.handle());
   });
 }
 
