@@ -457,8 +457,13 @@ std::optional<Multipart> Subscriber::receive_raw(std::chrono::milliseconds timeo
   using Clock = std::chrono::steady_clock;
   const Clock::time_point deadline = Clock::now() + std::max(timeout, std::chrono::milliseconds(0));
   for (;;) {
+    // The message first, then the connections: zmq_poll below may already have taken the
+    // first frame of a message off its connection (ZMQ_EVENTS looks ahead), and libzmq 4.3
+    // aborts the process ("!_more", src/fq.cpp) if that connection is disconnected before
+    // the rest is read. After a whole message, or none, there is no such partial read.
+    std::optional<Multipart> frames = impl_->read_queued();
     impl_->restore_dropped_connections();
-    if (std::optional<Multipart> frames = impl_->read_queued()) {
+    if (frames) {
       // ZeroMQ filters by prefix only; drop what an exact subscription does not want. Past
       // the deadline the caller gets control back even while such messages keep coming (a
       // flood of them must not keep a node from computing its windows).

@@ -341,6 +341,42 @@ TEST(Socket, OversizeMessageIsDroppedByTheSubscriberWhichKeepsWorking) {
   EXPECT_EQ(sut.restored_connection_count(), 1u);
 }
 
+// zmq_poll looks ahead: it takes the first frame of the next message off its connection
+// before the caller asks for it. If the subscriber then disconnects that endpoint (as it
+// does to restore a dropped connection) before reading the rest, libzmq 4.3 aborts the
+// process on "!_more (src/fq.cpp)". A publisher that sends one last message and closes
+// while the subscriber waits in poll is that case: every one of these rounds must end with
+// the message read or dropped whole, and the connection restored.
+TEST(Socket, APublisherClosingRightAfterItsLastMessageNeverAbortsTheSubscriber) {
+  constexpr int kRounds = 60;
+  for (int round = 0; round < kRounds; ++round) {
+    Context subscriber_context;
+    Subscriber sut(subscriber_context);
+    sut.subscribe_prefix("");
+    std::uint64_t restored_before = 0;
+    {
+      Context publisher_context;
+      auto pub = std::make_unique<Publisher>(publisher_context, "closing");
+      pub->set_linger(1000ms);
+      const std::string endpoint = pub->bind("tcp://127.0.0.1:*");
+      sut.connect(endpoint);
+      ASSERT_TRUE(receive_while_sending(sut, [&] { pub->publish(pose_topic("S1"), test::sample_pose_msg()); }));
+      drain(sut, 20ms);
+      restored_before = sut.restored_connection_count();
+      // The subscriber waits in poll while the last message and the close arrive.
+      std::thread last([&] {
+        std::this_thread::yield();
+        pub->publish(pose_topic("S1"), test::sample_pose_msg());
+        pub.reset();
+      });
+      const auto until = Clock::now() + kHandshakeDeadline;
+      while (sut.restored_connection_count() == restored_before && Clock::now() < until) (void)sut.receive_raw(50ms);
+      last.join();
+    }
+    ASSERT_GT(sut.restored_connection_count(), restored_before) << "round " << round << ": the close was never seen";
+  }
+}
+
 // Host-name endpoints need a resolver entry for "localhost"; a bare chroot or container may
 // have no /etc/hosts at all. Those tests say so and skip instead of timing out.
 bool localhost_resolves() {
