@@ -172,12 +172,14 @@ int main(int argc, char** argv) {
         auth.set_publishers_rejected(publishers.rejected);
         auth.set_subscribers_accepted(subscribers.accepted);
         auth.set_subscribers_rejected(subscribers.rejected);
+        auth.set_publisher_handshake_failures(sub.handshake_failure_count());
+        auth.set_subscriber_handshake_failures(pub.handshake_failure_count());
       }
       pub.stamp(status_topic, *st.mutable_header());
       *st.mutable_header()->mutable_capture_time() = st.header().publish_time();
       pub.publish(status_topic, st);
     };
-    std::uint64_t handshake_failures_logged = 0;
+    std::uint64_t handshake_failures_logged = 0, subscriber_handshake_failures_logged = 0;
     auto flush_notices = [&](Clock::time_point now) {
       for (const auto& n : tracker.take_notices()) {
         if (cfg.quiet && n.level == runtime::Notice::Level::kInfo) continue;
@@ -212,6 +214,15 @@ int main(int argc, char** argv) {
           log.log(LogLevel::kWarning, "", "handshake:" + failure->endpoint,
                   "handshake with publisher " + failure->endpoint + " failed: " + failure->reason +
                       "; retrying with back-off",
+                  now);
+      }
+      // Subscribers that failed theirs (no CURVE, PLAIN, a forged key, not ZMTP): dropped by libzmq.
+      if (pub.handshake_failure_count() > subscriber_handshake_failures_logged) {
+        subscriber_handshake_failures_logged = pub.handshake_failure_count();
+        if (const auto failure = pub.last_handshake_failure())
+          log.log(LogLevel::kWarning, "", "subscriber-handshake:" + failure->endpoint,
+                  "handshake with subscriber " + failure->endpoint + " failed: " + failure->reason +
+                      " (" + std::to_string(subscriber_handshake_failures_logged) + " so far)",
                   now);
       }
     };

@@ -164,3 +164,16 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
   add_dependencies(test_security_integration stylecast stylecast-node stylecast-sim)
   gtest_discover_tests(test_security_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+
+# Nothing lost, nothing twice, in order: 10,000 paced frames and bursts from
+# build/bin/delivery_publisher to a subscriber in the test, over tcp loopback.
+add_executable(delivery_publisher integration/transport/delivery_publisher.cpp)
+target_link_libraries(delivery_publisher PRIVATE stylecast_transport)
+add_executable(test_delivery integration/transport/delivery_test.cpp)
+target_link_libraries(test_delivery PRIVATE stylecast_transport GTest::gtest GTest::gtest_main)
+target_include_directories(test_delivery PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(test_delivery PRIVATE STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(test_delivery delivery_publisher)
+gtest_discover_tests(test_delivery DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 300)
+# The handshake tests in tests/unit/transport play raw libzmq peers (PLAIN, forged keys).
+target_link_libraries(test_transport PRIVATE cppzmq)

@@ -182,6 +182,9 @@ std::string body_text(const msgs::NodeStatus& m, const SummaryOptions& o) {
                          ull(a.publishers_accepted()), ull(a.publishers_rejected()), a.allowed_publishers(),
                          ull(a.subscribers_accepted()), ull(a.subscribers_rejected())) +
            subscribers_allowed + ")\n";
+    if (a.publisher_handshake_failures() > 0 || a.subscriber_handshake_failures() > 0)
+      out += printf_string("  failed handshakes (refusals included): publishers %llu  subscribers %llu\n",
+                           ull(a.publisher_handshake_failures()), ull(a.subscriber_handshake_failures()));
     if (!a.last_rejected_key().empty() || !a.last_rejected_reason().empty())
       out += "  last rejected: key " + printable_wire_text(a.last_rejected_key(), 64) + " from " +
              printable_wire_text(a.last_rejected_address(), 64) + ": " + printable_wire_text(a.last_rejected_reason(), 120) +

@@ -123,6 +123,94 @@ bool is_numeric_endpoint(std::string_view endpoint) {
   return inet_pton(AF_INET, text.c_str(), buffer) == 1 || inet_pton(AF_INET6, text.c_str(), buffer) == 1;
 }
 
+// The events of one socket, read from an inproc PAIR (zmq_socket_monitor). libzmq blocks its
+// I/O thread when a monitor's queue is full (about 2000 events), so only the events a socket
+// needs are enabled and its owner drains them on every receive or send.
+class SocketMonitor {
+ public:
+  struct Event {
+    int id = 0;
+    std::uint32_t value = 0;
+    std::string address;  // the peer, as libzmq reports it (numeric for tcp://)
+  };
+
+  SocketMonitor(detail::ContextState& state, zmq::socket_t& socket, int events, const char* what)
+      : socket_(socket.handle()) {
+    static std::atomic<std::uint64_t> counter{0};
+    const std::string address = std::string("inproc://stylecast.") + what + "-monitor." + std::to_string(counter++);
+    try {
+      if (zmq_socket_monitor(socket_, address.c_str(), events) != 0) throw zmq::error_t();
+      pair_ = zmq::socket_t(state.context, zmq::socket_type::pair);
+      pair_.set(zmq::sockopt::linger, 0);
+      pair_.connect(address);
+    } catch (const zmq::error_t& e) {
+      rethrow(e, std::string("monitoring a ") + what + " socket");
+    }
+  }
+  // Stops the events before their PAIR closes (the owner's socket is still open here).
+  ~SocketMonitor() {
+    if (socket_) zmq_socket_monitor(socket_, nullptr, 0);
+  }
+  SocketMonitor(const SocketMonitor&) = delete;
+  SocketMonitor& operator=(const SocketMonitor&) = delete;
+
+  /// The next pending event, without waiting. Throws zmq::error_t.
+  std::optional<Event> next() {
+    zmq::message_t event, address;
+    while (pair_.recv(event, zmq::recv_flags::dontwait)) {
+      if (!event.more() || !pair_.recv(address, zmq::recv_flags::none)) continue;
+      Event e;
+      if (event.size() >= sizeof(std::uint16_t)) {
+        std::uint16_t id = 0;
+        std::memcpy(&id, event.data(), sizeof id);
+        e.id = id;
+      }
+      if (event.size() >= sizeof(std::uint16_t) + sizeof e.value)
+        std::memcpy(&e.value, static_cast<const char*>(event.data()) + sizeof(std::uint16_t), sizeof e.value);
+      e.address = address.to_string();
+      return e;
+    }
+    return std::nullopt;
+  }
+
+  zmq::socket_t& pair() { return pair_; }
+
+ private:
+  void* socket_ = nullptr;
+  zmq::socket_t pair_;
+};
+
+constexpr int kHandshakeFailedEvents =
+    ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH;
+
+bool is_handshake_failure(int event) { return (event & kHandshakeFailedEvents) != 0; }
+
+// What a failed handshake event means for a socket of this CURVE role, in one line.
+std::string handshake_reason(CurveOptions::Role role, int event, std::uint32_t value) {
+  const bool server = role == CurveOptions::Role::kServer;
+  const bool client = role == CurveOptions::Role::kClient;
+  if (event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
+    const std::string status = "status " + std::to_string(value);
+    if (server) return "authentication refused the peer's key (" + status + "): it is not in the allow-list";
+    if (client) return "the server refused this side's key (" + status + "): it is not in the server's allow-list";
+    return "authentication failed (" + status + ")";
+  }
+  if (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL) {
+    if (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH)
+      return std::string("security mismatch: ") + (role == CurveOptions::Role::kOff
+                                                       ? "the peer uses CURVE and this side does not"
+                                                       : "the peer does not use CURVE, or has the same CURVE role");
+    if (value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC)
+      return server ? "CURVE cryptographic error: the client's keys do not match (a forged or all-zero key?)"
+                    : "CURVE cryptographic error: the client does not have this server's public key";
+    return internal::printf_string("protocol error 0x%08x during the handshake (not a ZMTP peer, or a broken one)",
+                                   static_cast<unsigned>(value));
+  }
+  if (client) return "the peer closed the connection during the handshake: wrong server key, or not a CURVE server";
+  if (server) return "the peer closed the connection during the handshake: it may not use CURVE";
+  return "the peer closed the connection during the handshake: it may require CURVE, which this side does not use";
+}
+
 }  // namespace
 
 Context::Context() {
@@ -137,19 +225,53 @@ Context::Context() {
 // Publisher
 
 struct Publisher::Impl {
-  // Declared before the socket so it is destroyed after it: a context outlives its sockets.
+  Impl(std::shared_ptr<detail::ContextState> state, std::string id, const SocketOptions& socket_options)
+      : context(std::move(state)),
+        socket(make_socket(*context, zmq::socket_type::pub, socket_options)),
+        monitor(*context, socket, kHandshakeFailedEvents, "publisher"),
+        publisher_id(std::move(id)),
+        options(socket_options) {}
+
+  // Subscribers that failed their handshake (a NULL or PLAIN client of a CURVE publisher,
+  // bytes that are not ZMTP): libzmq drops them without a word.
+  void read_events() {
+    try {
+      while (auto e = monitor.next()) {
+        if (!is_handshake_failure(e->id)) continue;
+        ++handshake_failures;
+        last_failure = HandshakeFailure{e->address, handshake_reason(options.curve.role, e->id, e->value)};
+      }
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) rethrow(e, "reading a publisher's socket events");
+    }
+  }
+
+  // Declared in this order so they are destroyed in reverse: the monitor before the socket it
+  // watches, the socket before its context.
   std::shared_ptr<detail::ContextState> context;
   zmq::socket_t socket;
+  SocketMonitor monitor;
   std::string publisher_id;
   SocketOptions options;
   std::map<std::string, std::uint64_t, std::less<>> sequences;
+  std::uint64_t handshake_failures = 0;
+  std::optional<HandshakeFailure> last_failure;
 };
 
 Publisher::Publisher(Context& context, std::string publisher_id, SocketOptions options) {
   if (!is_valid_name(publisher_id))
     throw std::invalid_argument("publisher id '" + publisher_id + "': use 1-64 characters of [A-Za-z0-9_.-]");
-  zmq::socket_t socket = make_socket(*context.state_, zmq::socket_type::pub, options);
-  impl_ = std::make_unique<Impl>(Impl{context.state_, std::move(socket), std::move(publisher_id), options, {}});
+  impl_ = std::make_unique<Impl>(context.state_, std::move(publisher_id), options);
+}
+
+std::uint64_t Publisher::handshake_failure_count() {
+  impl_->read_events();
+  return impl_->handshake_failures;
+}
+
+std::optional<HandshakeFailure> Publisher::last_handshake_failure() {
+  impl_->read_events();
+  return impl_->last_failure;
 }
 
 Publisher::~Publisher() = default;
@@ -201,6 +323,7 @@ void Publisher::set_linger(std::chrono::milliseconds linger) {
 
 void Publisher::publish_raw(const Multipart& frames) {
   if (frames.empty()) throw std::invalid_argument("publish_raw: a message has at least one frame");
+  impl_->read_events();  // keeps the monitor's queue short
   try {
     for (std::size_t i = 0; i < frames.size(); ++i) {
       // dontwait: a PUB never blocks anyway (it drops at the HWM); this makes sure of it.
@@ -220,11 +343,9 @@ struct Subscriber::Impl {
   using Clock = std::chrono::steady_clock;
   std::shared_ptr<detail::ContextState> context;
   zmq::socket_t socket;
-  // PAIR that receives the DISCONNECTED and handshake events of `socket` (see
-  // restore_dropped_connections). Only those are enabled and every receive drains them:
-  // libzmq blocks its I/O thread when a monitor's queue is full (about 2000 events), which
-  // needs that many connections without a single receive call in between.
-  zmq::socket_t monitor;
+  // The DISCONNECTED and handshake events of `socket` (restore_dropped_connections), drained
+  // on every receive. Declared after the socket: destroyed before it.
+  SocketMonitor monitor;
   SocketOptions options;
   std::set<std::string, std::less<>> exact_topics;
   std::vector<std::string> prefixes;
@@ -241,26 +362,11 @@ struct Subscriber::Impl {
   std::optional<HandshakeFailure> last_failure;
 
   Impl(std::shared_ptr<detail::ContextState> state, const SocketOptions& socket_options)
-      : context(std::move(state)), options(socket_options) {
-    socket = make_socket(*context, zmq::socket_type::sub, options);
-    static std::atomic<std::uint64_t> counter{0};
-    const std::string address = "inproc://stylecast.subscriber-monitor." + std::to_string(counter++);
-    try {
-      constexpr int kEvents = ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL |
-                              ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL | ZMQ_EVENT_HANDSHAKE_FAILED_AUTH;
-      if (zmq_socket_monitor(socket.handle(), address.c_str(), kEvents) != 0) throw zmq::error_t();
-      monitor = zmq::socket_t(context->context, zmq::socket_type::pair);
-      monitor.set(zmq::sockopt::linger, 0);
-      monitor.connect(address);
-    } catch (const zmq::error_t& e) {
-      rethrow(e, "monitoring a subscriber socket");
-    }
-  }
-
-  ~Impl() {
-    // Stop the events before their PAIR closes.
-    if (socket) zmq_socket_monitor(socket.handle(), nullptr, 0);
-  }
+      : context(std::move(state)),
+        socket(make_socket(*context, zmq::socket_type::sub, socket_options)),
+        monitor(*context, socket, ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | kHandshakeFailedEvents,
+                "subscriber"),
+        options(socket_options) {}
 
   bool wanted(std::string_view topic) const {
     if (exact_topics.count(topic) > 0) return true;
@@ -290,35 +396,12 @@ struct Subscriber::Impl {
     ++restored;
   }
 
-  std::string handshake_reason(int event, std::uint32_t value) const {
-    const bool server = options.curve.role == CurveOptions::Role::kServer;
-    const bool client = options.curve.role == CurveOptions::Role::kClient;
-    if (event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH) {
-      const std::string status = "status " + std::to_string(value);
-      if (server) return "authentication refused the peer's key (" + status + "): it is not in the allow-list";
-      if (client) return "the server refused this side's key (" + status + "): it is not in the server's allow-list";
-      return "authentication failed (" + status + ")";
-    }
-    if (event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL) {
-      if (value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH)
-        return std::string("security mismatch: ") +
-               (options.curve.role == CurveOptions::Role::kOff ? "the peer uses CURVE and this side does not"
-                                                               : "the peer does not use CURVE, or has the same CURVE role");
-      if (value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC)
-        return "CURVE cryptographic error: the client does not have this server's public key";
-      return internal::printf_string("protocol error 0x%08x during the handshake", static_cast<unsigned>(value));
-    }
-    if (client) return "the peer closed the connection during the handshake: wrong server key, or not a CURVE server";
-    if (server) return "the peer closed the connection during the handshake: it may not use CURVE";
-    return "the peer closed the connection during the handshake: it may require CURVE, which this side does not use";
-  }
-
   // A handshake that failed (a refused key, a wrong server key, CURVE on one side only) fails
   // again: libzmq retries at once, or after a client's key was refused never at all. So the
   // endpoint is disconnected now and connected again after a back-off, doubling per failure.
   void on_handshake_failed(int event, std::uint32_t value, const std::string& address, Clock::time_point now) {
     ++handshake_failures;
-    last_failure = HandshakeFailure{address, handshake_reason(event, value)};
+    last_failure = HandshakeFailure{address, handshake_reason(options.curve.role, event, value)};
     for (const std::string& endpoint : endpoints_of(address)) {
       Retry& retry = retries[endpoint];
       if (retry.pending) continue;
@@ -347,19 +430,11 @@ struct Subscriber::Impl {
   // has it) and connected anew; the subscriptions are re-sent by ZeroMQ itself. Endpoints
   // whose handshake failed wait for their back-off instead.
   void restore_dropped_connections() {
-    zmq::message_t event;
-    zmq::message_t address;
     try {
       const Clock::time_point now = Clock::now();
-      while (monitor.recv(event, zmq::recv_flags::dontwait)) {
-        if (!event.more() || !monitor.recv(address, zmq::recv_flags::none)) continue;
-        std::uint16_t id = 0;
-        std::uint32_t value = 0;
-        if (event.size() >= sizeof id) std::memcpy(&id, event.data(), sizeof id);
-        if (event.size() >= sizeof id + sizeof value)
-          std::memcpy(&value, static_cast<const char*>(event.data()) + sizeof id, sizeof value);
-        const std::string peer = address.to_string();
-        switch (id) {
+      while (const std::optional<SocketMonitor::Event> event = monitor.next()) {
+        const std::string& peer = event->address;
+        switch (event->id) {
           case ZMQ_EVENT_HANDSHAKE_SUCCEEDED:
             for (const std::string& endpoint : endpoints_of(peer)) {
               auto it = retries.find(endpoint);
@@ -369,7 +444,7 @@ struct Subscriber::Impl {
           case ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL:
           case ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL:
           case ZMQ_EVENT_HANDSHAKE_FAILED_AUTH:
-            on_handshake_failed(id, value, peer, now);
+            on_handshake_failed(event->id, event->value, peer, now);
             break;
           case ZMQ_EVENT_DISCONNECTED:
             for (const std::string& endpoint : endpoints_of(peer)) {
@@ -476,7 +551,7 @@ std::optional<Multipart> Subscriber::receive_raw(std::chrono::milliseconds timeo
     if (remaining <= Clock::duration::zero()) return std::nullopt;
     // Wake up for a reconnection after a handshake back-off too.
     const auto wait = std::min<Clock::duration>(remaining, std::max(impl_->next_retry_due() - now, Clock::duration::zero()));
-    zmq_pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0}, {impl_->monitor.handle(), 0, ZMQ_POLLIN, 0}};
+    zmq_pollitem_t items[] = {{impl_->socket.handle(), 0, ZMQ_POLLIN, 0}, {impl_->monitor.pair().handle(), 0, ZMQ_POLLIN, 0}};
     try {
       // Round up so a sub-millisecond remainder still waits instead of spinning.
       zmq::poll(items, 2, std::chrono::ceil<std::chrono::milliseconds>(wait));

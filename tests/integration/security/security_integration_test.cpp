@@ -166,7 +166,9 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
     const auto it = seen.status.find("guarded");
     return comparable() >= 15 && it != seen.status.end() && it->second.auth().publishers_rejected() > 0 &&
            it->second.auth().subscribers_rejected() > 0 && stranger->handshake_failure_count() > 0 &&
-           plain->handshake_failure_count() > 0 && guarded_log().find(sim_b_key) != std::string::npos &&
+           plain->handshake_failure_count() > 0 && it->second.auth().subscriber_handshake_failures() > 0 &&
+           guarded_log().find("handshake with subscriber") != std::string::npos &&
+           guarded_log().find(sim_b_key) != std::string::npos &&
            guarded_log().find(stranger_key) != std::string::npos;
   };
   const auto deadline = Clock::now() + 40s;
@@ -224,12 +226,17 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
   EXPECT_EQ(status.auth().allowed_publishers(), 1u);
   EXPECT_EQ(status.auth().allowed_subscribers(), 1u);
   EXPECT_FALSE(status.auth().last_rejected_key().empty());
+  // The sockets' own events: sim-b's refusal on the subscription; on the publishing side the
+  // stranger's refusal and the plain subscriber, which never reached the authenticator.
+  EXPECT_GE(status.auth().publisher_handshake_failures(), 1u);
+  EXPECT_GE(status.auth().subscriber_handshake_failures(), 1u);
 
   // The rejections are in the log, with the keys; the listed keys were accepted.
   EXPECT_NE(log.find("CURVE: rejected publisher key " + sim_b_key), std::string::npos) << log;
   EXPECT_NE(log.find("CURVE: rejected subscriber key " + stranger_key), std::string::npos) << log;
   EXPECT_NE(log.find("CURVE: accepted publisher 'sim-a' (key " + sim_a_key + ")"), std::string::npos) << log;
   EXPECT_NE(log.find("CURVE: accepted subscriber 'viewer' (key " + viewer_key + ")"), std::string::npos) << log;
+  EXPECT_NE(log.find("handshake with subscriber 127.0.0.1:"), std::string::npos) << log;
 
   // The subscribers without a listed key (or without CURVE) got nothing at all.
   take_in(*stranger, unlisted_seen);

@@ -2,9 +2,15 @@
 // two sides in separate Contexts, as in separate processes). A refused peer is checked to
 // deliver nothing for a bounded time after its refusal was seen, never with sleep-and-hope.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <unistd.h>
+#include <zmq.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <thread>
@@ -437,6 +443,238 @@ TEST(ZapAuthenticator, OnePerContextAndBadKeysAreRefusedAtSocketCreation) {
   EXPECT_THROW(Publisher(context, "p", options), std::invalid_argument);
   options.curve = curve_server_options(generate_curve_key_pair(), "");
   EXPECT_THROW(Subscriber(context, options), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------------------------------
+// Handshakes that never reach the authenticator, as libzmq's own test_security_curve checks
+// them: each case delivers 0 messages, and the socket's monitor events (counted by
+// handshake_failure_count) say why. The peers here are raw libzmq sockets and raw TCP, not
+// our own classes, so nothing of ours can make them behave.
+
+// The 64-byte ZMTP 3.0 greeting announcing CURVE, then a command no CURVE peer can parse.
+std::string forged_zmtp_bytes(bool as_server) {
+  std::string g(64, '\0');
+  g[0] = '\xFF';
+  g[9] = '\x7F';
+  g[10] = 3;  // version 3.0
+  std::memcpy(&g[12], "CURVE", 5);
+  g[32] = as_server ? 1 : 0;
+  g += std::string("\x04\x07GARBAGE", 9);  // a command frame whose name length runs past its body
+  return g;
+}
+
+// A TCP peer that is not ZeroMQ: it sends forged_zmtp_bytes and reads whatever comes back.
+class RawTcpPeer {
+ public:
+  // Listens on a free loopback port; every connection gets the bytes (the peer plays a server).
+  static RawTcpPeer listening() {
+    RawTcpPeer p;
+    p.listener_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(p.listener_, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    EXPECT_EQ(::listen(p.listener_, 8), 0);
+    socklen_t len = sizeof addr;
+    ::getsockname(p.listener_, reinterpret_cast<sockaddr*>(&addr), &len);
+    p.endpoint_ = "tcp://127.0.0.1:" + std::to_string(ntohs(addr.sin_port));
+    p.thread_ = std::thread([fd = p.listener_, stop = p.stop_] {
+      while (!stop->load()) {
+        timeval tv{0, 50000};
+        fd_set set;
+        FD_ZERO(&set);
+        FD_SET(fd, &set);
+        if (::select(fd + 1, &set, nullptr, nullptr, &tv) <= 0) continue;
+        const int c = ::accept(fd, nullptr, nullptr);
+        if (c < 0) continue;
+        const std::string bytes = forged_zmtp_bytes(true);
+        (void)!::write(c, bytes.data(), bytes.size());
+        char sink[256];
+        ::shutdown(c, SHUT_WR);
+        timeval rtv{0, 200000};
+        ::setsockopt(c, SOL_SOCKET, SO_RCVTIMEO, &rtv, sizeof rtv);
+        while (::read(c, sink, sizeof sink) > 0) {
+        }
+        ::close(c);
+      }
+    });
+    return p;
+  }
+  // Connects to `port` on loopback and sends the bytes as a client would.
+  static bool connect_and_send(int port) {
+    const int c = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    addr.sin_port = htons(static_cast<std::uint16_t>(port));
+    bool ok = ::connect(c, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+    const std::string bytes = forged_zmtp_bytes(false);
+    ok = ok && ::write(c, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size());
+    char sink[256];
+    timeval rtv{0, 200000};
+    ::setsockopt(c, SOL_SOCKET, SO_RCVTIMEO, &rtv, sizeof rtv);
+    while (::read(c, sink, sizeof sink) > 0) {
+    }
+    ::close(c);
+    return ok;
+  }
+  RawTcpPeer(RawTcpPeer&& o) noexcept
+      : listener_(std::exchange(o.listener_, -1)), endpoint_(std::move(o.endpoint_)), stop_(o.stop_),
+        thread_(std::move(o.thread_)) {}
+  ~RawTcpPeer() {
+    stop_->store(true);
+    if (thread_.joinable()) thread_.join();
+    if (listener_ >= 0) ::close(listener_);
+  }
+  const std::string& endpoint() const { return endpoint_; }
+
+ private:
+  RawTcpPeer() = default;
+  int listener_ = -1;
+  std::string endpoint_;
+  std::shared_ptr<std::atomic<bool>> stop_ = std::make_shared<std::atomic<bool>>(false);
+  std::thread thread_;
+};
+
+int port_of(const std::string& endpoint) { return std::stoi(endpoint.substr(endpoint.rfind(':') + 1)); }
+
+// A raw libzmq PUB bound to a free port that sends poses' topic frames; configured by `setup`.
+struct RawPublisher {
+  explicit RawPublisher(const std::function<void(zmq::socket_t&)>& setup) : socket(context, zmq::socket_type::pub) {
+    socket.set(zmq::sockopt::linger, 0);
+    setup(socket);
+    socket.bind("tcp://127.0.0.1:*");
+    endpoint = socket.get(zmq::sockopt::last_endpoint);
+  }
+  void send() {
+    socket.send(zmq::buffer(pose_topic("S1")), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    socket.send(zmq::str_buffer("stylecast.msgs.PoseFrame"), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    socket.send(zmq::buffer(test::sample_pose_msg().SerializeAsString()), zmq::send_flags::dontwait);
+  }
+  zmq::context_t context;
+  zmq::socket_t socket;
+  std::string endpoint;
+};
+
+// Receives on the server until its subscription has failed `count` handshakes; messages seen.
+int receive_until_failures(Server& server, std::uint64_t count, const std::function<void()>& send) {
+  int received = 0;
+  const auto until = Clock::now() + kConnectDeadline;
+  while (server.sub->handshake_failure_count() < count && Clock::now() < until) {
+    send();
+    while (server.sub->receive_raw(10ms)) ++received;
+  }
+  return received;
+}
+
+TEST(Handshake, PlainZeroKeyAndForgedPublishersDeliverNothingToACurveSubscription) {
+  const CurveKeyPair listed = generate_curve_key_pair();
+  AllowList allowed;
+  allowed.add(listed.public_key, "listed");
+  Server server({{std::string(kPublisherDomain), allowed}});
+
+  // PLAIN: a mechanism mismatch, seen in the greeting.
+  RawPublisher plain([](zmq::socket_t& s) {
+    s.set(zmq::sockopt::plain_username, "user");
+    s.set(zmq::sockopt::plain_password, "password");
+  });
+  server.sub->connect(plain.endpoint);
+  EXPECT_EQ(receive_until_failures(server, 1, [&] { plain.send(); }), 0);
+  ASSERT_GE(server.sub->handshake_failure_count(), 1u) << "no handshake failure for a PLAIN publisher";
+  // A mismatch, or the PLAIN side closing first (which of the two libzmq reports is a race):
+  // either way the reason names CURVE.
+  EXPECT_NE(server.sub->last_handshake_failure()->reason.find("CURVE"), std::string::npos)
+      << server.sub->last_handshake_failure()->reason;
+
+  // An all-zero public key (a low-order point) with the server's real key: refused.
+  RawPublisher zero([&](zmq::socket_t& s) {
+    s.set(zmq::sockopt::curve_serverkey, server.keys.public_key);
+    s.set(zmq::sockopt::curve_publickey, std::string(40, '0'));  // Z85 of 32 zero bytes
+    s.set(zmq::sockopt::curve_secretkey, generate_curve_key_pair().secret_key);
+  });
+  const std::uint64_t before_zero = server.sub->handshake_failure_count();
+  server.sub->connect(zero.endpoint);
+  EXPECT_EQ(receive_until_failures(server, before_zero + 1, [&] { zero.send(); }), 0);
+  EXPECT_GT(server.sub->handshake_failure_count(), before_zero) << "the all-zero key was not refused";
+
+  // Not ZeroMQ at all: a greeting that claims CURVE, then garbage.
+  RawTcpPeer forged = RawTcpPeer::listening();
+  const std::uint64_t before_forged = server.sub->handshake_failure_count();
+  server.sub->connect(forged.endpoint());
+  EXPECT_EQ(receive_until_failures(server, before_forged + 1, [] {}), 0);
+  EXPECT_GT(server.sub->handshake_failure_count(), before_forged) << "the forged greeting was not counted";
+
+  // None of them was ever admitted, and the listed key still is.
+  EXPECT_EQ(server.authenticator->counts(kPublisherDomain).accepted, 0u);
+  Client good(server.keys.public_key, listed);
+  server.sub->connect(good.endpoint);
+  EXPECT_GT(publish_and_receive(*good.pub, *server.sub, kConnectDeadline, true), 0);
+}
+
+TEST(Handshake, AnUnlistedKeyIsRefusedWithZapStatus400) {
+  AllowList allowed;
+  allowed.add(generate_curve_key_pair().public_key, "someone-else");
+  Server server({{std::string(kPublisherDomain), allowed}});
+  Client intruder(server.keys.public_key);
+  server.sub->connect(intruder.endpoint);
+  EXPECT_EQ(receive_until_failures(server, 1, [&] { intruder.pub->publish(pose_topic("S1"), test::sample_pose_msg()); }), 0);
+  ASSERT_TRUE(server.sub->last_handshake_failure());
+  EXPECT_NE(server.sub->last_handshake_failure()->reason.find("status 400"), std::string::npos)
+      << server.sub->last_handshake_failure()->reason;
+}
+
+TEST(Handshake, NullPlainAndForgedSubscribersOfACurvePublisherAreCountedAndGetNothing) {
+  const CurveKeyPair server_keys = generate_curve_key_pair();
+  Context server_context;
+  ZapAuthenticator authenticator(server_context, {{std::string(kSubscriberDomain), std::nullopt}});
+  SocketOptions server_options;
+  server_options.curve = curve_server_options(server_keys, kSubscriberDomain);
+  Publisher pub(server_context, "node", server_options);
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  EXPECT_EQ(pub.handshake_failure_count(), 0u);
+
+  auto wait_for = [&](std::uint64_t count, const std::function<int()>& receive) {
+    int received = 0;
+    const auto until = Clock::now() + kConnectDeadline;
+    while (pub.handshake_failure_count() < count && Clock::now() < until) {
+      pub.publish(pose_topic("S1"), test::sample_pose_msg());
+      received += receive();
+    }
+    return received;
+  };
+  // NULL: our own Subscriber without CURVE.
+  Context null_context;
+  Subscriber null_sub(null_context);
+  null_sub.subscribe_prefix("");
+  null_sub.connect(endpoint);
+  EXPECT_EQ(wait_for(1, [&] { return null_sub.receive_raw(10ms) ? 1 : 0; }), 0);
+  ASSERT_GE(pub.handshake_failure_count(), 1u) << "a NULL subscriber was not counted";
+  // A mismatch, or the NULL side closing first (a race in libzmq): the reason names CURVE.
+  EXPECT_NE(pub.last_handshake_failure()->reason.find("CURVE"), std::string::npos) << pub.last_handshake_failure()->reason;
+
+  // PLAIN: a raw libzmq SUB.
+  zmq::context_t raw_context;
+  zmq::socket_t plain(raw_context, zmq::socket_type::sub);
+  plain.set(zmq::sockopt::linger, 0);
+  plain.set(zmq::sockopt::plain_username, "user");
+  plain.set(zmq::sockopt::plain_password, "password");
+  plain.set(zmq::sockopt::subscribe, "");
+  plain.connect(endpoint);
+  const std::uint64_t before_plain = pub.handshake_failure_count();
+  EXPECT_EQ(wait_for(before_plain + 1,
+                     [&] {
+                       zmq::message_t m;
+                       return plain.recv(m, zmq::recv_flags::dontwait) ? 1 : 0;
+                     }),
+            0);
+  EXPECT_GT(pub.handshake_failure_count(), before_plain) << "a PLAIN subscriber was not counted";
+
+  // Raw TCP: a forged greeting.
+  const std::uint64_t before_forged = pub.handshake_failure_count();
+  EXPECT_TRUE(RawTcpPeer::connect_and_send(port_of(endpoint)));
+  EXPECT_EQ(wait_for(before_forged + 1, [] { return 0; }), 0);
+  EXPECT_GT(pub.handshake_failure_count(), before_forged) << "the forged greeting was not counted";
+  EXPECT_EQ(authenticator.counts(kSubscriberDomain).accepted, 0u);
 }
 
 }  // namespace

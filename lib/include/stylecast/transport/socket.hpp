@@ -94,6 +94,13 @@ class Context {
   std::shared_ptr<detail::ContextState> state_;
 };
 
+/// A peer's ZMTP handshake that failed: CURVE on one side only, a refused or forged key, bytes
+/// that are not ZMTP. libzmq drops such a connection without a word; the sockets count them.
+struct HandshakeFailure {
+  std::string endpoint;  ///< the peer as libzmq reports it (a numeric address for tcp://)
+  std::string reason;    ///< what failed and the likely cause, one line
+};
+
 /// Publishes stylecast messages on a PUB socket. Never blocks: at the high-water mark
 /// ZeroMQ drops the message for the slow subscriber.
 class Publisher {
@@ -138,6 +145,12 @@ class Publisher {
   /// hand what is still queued to connected subscribers. Default 0: never wait for a peer
   /// that may be gone. A node sets it before exiting so that its last status goes out.
   void set_linger(std::chrono::milliseconds linger);
+
+  /// Subscribers whose handshake with this socket failed (a NULL or PLAIN client of a CURVE
+  /// publisher, a CURVE client of a plain one, garbage instead of ZMTP), every attempt
+  /// counted, and the most recent one. Non-const: they read the socket's pending events.
+  std::uint64_t handshake_failure_count();
+  std::optional<HandshakeFailure> last_handshake_failure();
 
  private:
   struct Impl;
@@ -185,10 +198,7 @@ class Subscriber {
   /// (or, after some failures, never); the subscriber instead connects again after a back-off
   /// that doubles from kHandshakeRetryFirst to kHandshakeRetryMax and restarts after a
   /// successful handshake.
-  struct HandshakeFailure {
-    std::string endpoint;  ///< as libzmq reports it (a numeric address for tcp://)
-    std::string reason;    ///< what failed and the likely cause, one line
-  };
+  using HandshakeFailure = transport::HandshakeFailure;
   /// Failed handshakes so far (every attempt counts) and the most recent one.
   std::uint64_t handshake_failure_count() const;
   std::optional<HandshakeFailure> last_handshake_failure() const;
