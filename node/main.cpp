@@ -108,6 +108,9 @@ int main(int argc, char** argv) {
   topt.max_adapted = cfg.max_adapted;
   topt.shard_index = cfg.shard_index;
   topt.shard_count = cfg.shard_count;
+  // The peers of a shard group publish their status as often as this node (one --status-period
+  // for the group): two periods without one and the peer's subjects count as unserved.
+  topt.shard_peer_timeout = std::chrono::milliseconds(static_cast<long>(2000 * cfg.status_period_s));
   runtime::SubjectTracker tracker(*predictor, topt, &library);
   tracker.set_adapter(adapter.get());
   runtime::RateLimitedLog log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000)));
@@ -137,6 +140,9 @@ int main(int argc, char** argv) {
         sub.subscribe(transport::style_topic(s));
       }
     }
+    // Sharded: the statuses of the other shards' nodes (on whichever --sub endpoints carry them)
+    // say whether their subjects are served.
+    if (cfg.shard_count > 1) sub.subscribe_prefix("status/");
     // A slow or stalled subscriber of the predictions costs at most pub_hwm queued messages;
     // past it ZeroMQ drops for that subscriber alone, and the node never blocks.
     transport::SocketOptions pub_options = sopt;

@@ -122,6 +122,7 @@ SubjectTracker::SubjectTracker(const Predictor& predictor, TrackerOptions option
   if (options_.shard_count < 1 || options_.shard_index >= options_.shard_count)
     throw std::invalid_argument("shard " + std::to_string(options_.shard_index) + "/" +
                                 std::to_string(options_.shard_count) + ": the index must be below the count");
+  shard_heard_.resize(options_.shard_count);
 }
 
 std::uint32_t shard_of(std::string_view subject_id, std::uint32_t count) {
@@ -132,6 +133,13 @@ std::uint32_t shard_of(std::string_view subject_id, std::uint32_t count) {
 SubjectState* SubjectTracker::subject(const std::string& id, Clock::time_point now, const std::string& what) {
   if (options_.shard_count > 1 && shard_of(id, options_.shard_count) != options_.shard_index) {
     ++other_shard_messages_;  // another node's subject: no state, no log line
+    // Remembered (bounded like our own subjects) only to say whether someone serves it.
+    auto seen = other_shard_subjects_.find(id);
+    if (seen != other_shard_subjects_.end()) {
+      seen->second = now;
+    } else if (other_shard_subjects_.size() < options_.max_subjects) {
+      other_shard_subjects_.emplace(id, now);
+    }
     return nullptr;
   }
   auto it = subjects_.find(id);
@@ -229,10 +237,17 @@ void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
   }
 }
 
+void SubjectTracker::on_peer_status(const msgs::NodeStatus& msg, Clock::time_point now) {
+  if (options_.shard_count < 2 || msg.shard_count() != options_.shard_count) return;
+  if (msg.shard_index() >= options_.shard_count || msg.shard_index() == options_.shard_index) return;
+  shard_heard_[msg.shard_index()] = now;
+}
+
 void SubjectTracker::on_envelope(const transport::Envelope& envelope, Clock::time_point now) {
   if (const auto* p = std::get_if<msgs::PoseFrame>(&envelope.message)) return on_pose(*p, now);
   if (const auto* k = std::get_if<msgs::Skeleton>(&envelope.message)) return on_skeleton(*k, now);
   if (const auto* d = std::get_if<msgs::StyleDemo>(&envelope.message)) return on_style(*d, now);
+  if (const auto* st = std::get_if<msgs::NodeStatus>(&envelope.message)) return on_peer_status(*st, now);
 }
 
 void SubjectTracker::on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now) {
@@ -617,6 +632,8 @@ void SubjectTracker::record_published(const std::string& subject, std::chrono::n
 }
 
 std::vector<std::string> SubjectTracker::expire(Clock::time_point now) {
+  for (auto it = other_shard_subjects_.begin(); it != other_shard_subjects_.end();)
+    it = now - it->second > options_.subject_timeout ? other_shard_subjects_.erase(it) : std::next(it);
   std::vector<std::string> out;
   for (auto it = subjects_.begin(); it != subjects_.end();) {
     if (now - it->second.last_activity > options_.subject_timeout) {
@@ -655,6 +672,21 @@ msgs::NodeStatus SubjectTracker::status(Clock::time_point now) const {
   st.set_shard_index(options_.shard_index);
   st.set_shard_count(options_.shard_count);
   st.set_other_shard_messages(other_shard_messages_);
+  if (options_.shard_count > 1) {
+    auto heard = [&](std::uint32_t shard) {
+      return shard == options_.shard_index ||
+             (shard_heard_[shard] && now - *shard_heard_[shard] <= options_.shard_peer_timeout);
+    };
+    std::uint32_t shards_heard = 0;
+    for (std::uint32_t i = 0; i < options_.shard_count; ++i) shards_heard += i != options_.shard_index && heard(i);
+    st.set_peer_shards_heard(shards_heard);
+    std::uint64_t unserved = 0;
+    for (const auto& [id, seen] : other_shard_subjects_) {
+      if (now - seen > options_.subject_timeout || heard(shard_of(id, options_.shard_count))) continue;
+      if (++unserved <= kMaxUnservedListed) st.add_unserved_subjects(id);
+    }
+    st.set_unserved_subject_count(unserved);
+  }
   return st;
 }
 

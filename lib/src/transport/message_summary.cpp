@@ -173,6 +173,15 @@ std::string body_text(const msgs::NodeStatus& m, const SummaryOptions& o) {
   }
   if (shown < m.subjects_size()) out += printf_string("  ... %d more subjects\n", m.subjects_size() - shown);
   if (m.unattributed_rejected_size() > 0) out += "  unattributed rejected: " + rejects_text(m.unattributed_rejected()) + "\n";
+  if (m.shard_count() > 1) {
+    out += printf_string("  shard %u/%u: %u other shard(s) heard, %llu other-shard message(s), %llu unserved subject(s)",
+                         m.shard_index(), m.shard_count(), m.peer_shards_heard(), ull(m.other_shard_messages()),
+                         ull(m.unserved_subject_count()));
+    const int listed = std::min(m.unserved_subjects_size(), static_cast<int>(std::max<std::size_t>(o.max_values, 1)));
+    for (int i = 0; i < listed; ++i) out += (i == 0 ? ": " : ", ") + printable_wire_text(m.unserved_subjects(i), 64);
+    if (listed < m.unserved_subjects_size()) out += ", ...";
+    out += "\n";
+  }
   if (m.has_auth()) {  // a node with CURVE on: who its authenticator let in and whom it refused
     const msgs::AuthStatus& a = m.auth();
     const std::string subscribers_allowed =

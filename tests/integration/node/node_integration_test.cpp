@@ -24,6 +24,7 @@
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/socket.hpp"
+#include "stylecast/transport/time.hpp"
 
 namespace stylecast {
 namespace {
@@ -569,14 +570,18 @@ TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
   auto proxy = start("proxy", {(kBin / "stylecast").string(), "proxy", "--sub", sim_ep, "--pub",
                                            "tcp://127.0.0.1:*", "--quiet"});
   const std::string proxy_ep = proxy.second;
+  // Known endpoints (ipc paths in the scratch directory), so that each node can be given its
+  // peer's before the peer runs, and a restarted node comes back where it was.
+  auto node_ep = [&](int i) { return "ipc://" + (dir.path() / ("node-" + std::to_string(i) + ".sock")).string(); };
   auto node = [&](int i) {
     return start("node-" + std::to_string(i),
-                 {(kBin / "stylecast-node").string(), "--sub", proxy_ep, "--pub", "tcp://127.0.0.1:*", "--model",
-                  kModel.string(), "--shard", std::to_string(i) + "/2", "--name", "node-" + std::to_string(i),
-                  "--status-period", "0.25", "--adapt-steps", "0", "--quiet"});
+                 {(kBin / "stylecast-node").string(), "--sub", proxy_ep, "--sub", node_ep(1 - i), "--pub", node_ep(i),
+                  "--model", kModel.string(), "--shard", std::to_string(i) + "/2", "--name",
+                  "node-" + std::to_string(i), "--status-period", "0.25", "--adapt-steps", "0", "--quiet"});
   };
   auto node0 = node(0);
   auto node1 = node(1);
+  ASSERT_EQ(node1.second, node_ep(1));
 
   transport::Context context;
   transport::Subscriber sub(context);
@@ -602,7 +607,16 @@ TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
       if (windows[id]["node-" + std::to_string(shard(id))] < at_least) return false;
     return true;
   };
-  ASSERT_TRUE(receive_until([&] { return all_served(3) && status.size() == 2; }, 30s))
+  // Each node hears the other: nothing unserved.
+  auto none_unserved = [&] {
+    for (const char* n : {"node-0", "node-1"}) {
+      const auto it = status.find(n);
+      if (it == status.end() || it->second.peer_shards_heard() != 1 || it->second.unserved_subject_count() != 0)
+        return false;
+    }
+    return true;
+  };
+  ASSERT_TRUE(receive_until([&] { return all_served(3) && none_unserved(); }, 30s))
       << read_text(dir.path() / "node-0.err") << read_text(dir.path() / "node-1.err");
   for (const auto& id : ids)
     for (const auto& [from, n] : windows[id])
@@ -615,9 +629,29 @@ TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
     for (const auto& subject : st.subjects()) EXPECT_EQ(shard(subject.subject_id()), i) << subject.subject_id();
   }
 
-  // Node 1 killed: shard 0 keeps its windows, shard 1 gets none; a new node 1 takes over.
+  // Node 1 killed: node 0 reports shard 1's subjects unserved within 1 s (by its status's own
+  // publish time); shard 0 keeps its windows, shard 1 gets none; a new node 1 takes over.
+  std::set<std::string> shard1;
+  for (const auto& id : ids)
+    if (shard(id) == 1) shard1.insert(id);
   node1.first->send_signal(SIGKILL);
   ASSERT_TRUE(node1.first->wait_for_exit(5s).has_value());
+  const auto killed = std::chrono::system_clock::now();
+  std::optional<double> reported_s;
+  ASSERT_TRUE(receive_until(
+      [&] {
+        const msgs::NodeStatus& st = status["node-0"];
+        if (st.unserved_subject_count() != shard1.size()) return false;
+        const std::set<std::string> listed(st.unserved_subjects().begin(), st.unserved_subjects().end());
+        if (listed != shard1) return false;
+        reported_s = std::chrono::duration<double>(transport::to_system_time(st.header().publish_time()) - killed).count();
+        return true;
+      },
+      5s))
+      << "node 0 never reported shard 1's subjects unserved: " << status["node-0"].ShortDebugString();
+  std::printf("node 0 reported shard 1 unserved %.0f ms after node 1 was killed\n", 1e3 * *reported_s);
+  EXPECT_LT(*reported_s, 1.0);
+  EXPECT_EQ(status["node-0"].peer_shards_heard(), 0u);
   receive_until([] { return false; }, 300ms);  // what node 1 sent before it died
   windows.clear();
   receive_until([] { return false; }, 1500ms);
@@ -628,10 +662,13 @@ TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
       EXPECT_EQ(windows[id].size(), 0u) << id;
     }
   }
+  // Back on the same endpoint: this subscriber and node 0 reconnect by themselves, and shard
+  // 1's subjects are served and heard again.
   auto node1b = node(1);
-  sub.connect(node1b.second);
   windows.clear();
-  EXPECT_TRUE(receive_until([&] { return all_served(2); }, 20s)) << read_text(dir.path() / "node-1.err");
+  status.erase("node-1");
+  EXPECT_TRUE(receive_until([&] { return all_served(2) && none_unserved(); }, 20s))
+      << read_text(dir.path() / "node-1.err") << status["node-0"].ShortDebugString();
   EXPECT_FALSE(proxy.first->wait_for_exit(0ms).has_value()) << read_text(dir.path() / "proxy.err");
 }
 

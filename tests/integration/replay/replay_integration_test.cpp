@@ -105,8 +105,8 @@ class Procs {
   }
   /// stylecast-node subscribed to `sub`; returns its bound endpoint.
   std::string start_node(const std::string& tag, const std::string& sub, const fs::path& model,
-                         std::vector<std::string> args) {
-    std::vector<std::string> a = {(kBin / "stylecast-node").string(), "--sub", sub, "--pub", "tcp://127.0.0.1:*",
+                         std::vector<std::string> args, const std::string& pub = "tcp://127.0.0.1:*") {
+    std::vector<std::string> a = {(kBin / "stylecast-node").string(), "--sub", sub, "--pub", pub,
                                   "--endpoint-file", (dir.path() / (tag + ".ep")).string(), "--model",
                                   model.string(), "--name", tag, "--status-period", "0.25", "--log-period", "0"};
     a.insert(a.end(), args.begin(), args.end());
@@ -674,7 +674,8 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
           << st->DebugString();
   }
 
-  // SIGKILL the node: the simulator keeps publishing; a new node picks the stream up.
+  // SIGKILL the node: the simulator keeps publishing; a new node on the same endpoint picks the
+  // stream up, and this listener receives from it without connecting again (ZeroMQ's reconnect).
   procs["node1"].send_signal(SIGKILL);
   ASSERT_TRUE(procs["node1"].wait_for_exit(5s).has_value());
   const std::size_t poses_at_kill = in.got.poses["walker"].size();
@@ -682,14 +683,14 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   EXPECT_FALSE(procs["sim2"].wait_for_exit(0ms).has_value()) << procs.log("sim2");
   EXPECT_GE(in.got.poses["walker"].size(), poses_at_kill + 10) << "the simulator stopped publishing";
   const SysClock::time_point node_killed = SysClock::now();
-  const std::string node2_ep = procs.start_node("node2", sim_ep, kLocomotion, {"--stride", "10"});
+  const std::string node2_ep = procs.start_node("node2", sim_ep, kLocomotion, {"--stride", "10"}, node_ep);
+  ASSERT_EQ(node2_ep, node_ep);
   // Bound and serving from here (the model is loaded before the endpoint file is written).
   const SysClock::time_point node2_ready = SysClock::now();
-  in.connect(node2_ep);
   ASSERT_TRUE(in.receive_until([&] { return windows_from("node2", node_killed) >= 3; }, 10s)) << procs.log("node2");
-  // Recovery: node2's first window within 1 s of its start-up (the skeleton's latch period and
-  // one stride of frames), by publish_time; a first window this listener missed only makes
-  // the recovery look slower.
+  // Recovery: node2's first window within 1 s of its start-up (the skeleton's latch period,
+  // one stride of frames and the listener's reconnect interval), by publish_time; a first
+  // window this listener missed only makes the recovery look slower.
   std::optional<SysClock::time_point> node2_first;
   for (const auto& w : in.got.windows["walker"])
     if (w.msg.header().publisher_id() == "node2") {

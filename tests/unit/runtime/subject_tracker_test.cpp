@@ -2,6 +2,8 @@
 // style switches, timeouts, and that one subject's bad input leaves the others alone.
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "fake_predictor.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
 #include "stylecast/transport/time.hpp"
@@ -364,6 +366,55 @@ TEST_F(TrackerTest, StatusCarriesCountersAndLatency) {
   EXPECT_EQ(st.subjects(0).compute_latency().sample_count(), 1u);
   EXPECT_EQ(st.compute_latency().p50().nanos(), 300000);
   EXPECT_EQ(st.model_id(), "fake@0");
+}
+
+// Sharding: the other shards' subjects are remembered only to say whether a peer serves them,
+// which the peers' statuses tell.
+TEST_F(TrackerTest, AnotherShardsSubjectsAreUnservedUntilTheirNodeIsHeardAndAfterItFallsSilent) {
+  TrackerOptions o = options();
+  o.shard_index = 0;
+  o.shard_count = 2;
+  o.shard_peer_timeout = 500ms;
+  SubjectTracker sut(predictor, o);
+  std::vector<std::string> mine, theirs;
+  for (int i = 0; mine.size() < 2 || theirs.size() < 3; ++i) {
+    const std::string id = "person-" + std::to_string(i);
+    (shard_of(id, 2) == 0 ? mine : theirs).push_back(id);
+  }
+  theirs.resize(3);
+  for (const auto& id : theirs) sut.on_pose(pose_msg(id, 1, 1, 1.0), t0);
+  for (const auto& id : mine) sut.on_skeleton(skeleton_msg(id), t0);
+  auto unserved = [](const msgs::NodeStatus& st) {
+    return std::set<std::string>(st.unserved_subjects().begin(), st.unserved_subjects().end());
+  };
+  // No peer heard yet: every subject of shard 1 that was seen is unserved; ours never are.
+  msgs::NodeStatus st = sut.status(t0);
+  EXPECT_EQ(st.peer_shards_heard(), 0u);
+  EXPECT_EQ(st.unserved_subject_count(), 3u);
+  EXPECT_EQ(unserved(st), std::set<std::string>(theirs.begin(), theirs.end()));
+  EXPECT_EQ(st.other_shard_messages(), 3u);
+  // Shard 1's node speaks: served. Statuses of our own shard or of another shard count are not peers.
+  msgs::NodeStatus peer;
+  peer.set_shard_count(2);
+  peer.set_shard_index(1);
+  msgs::NodeStatus twin = peer, other_group = peer;
+  twin.set_shard_index(0);
+  other_group.set_shard_count(3);
+  sut.on_peer_status(twin, t0 + 100ms);
+  sut.on_peer_status(other_group, t0 + 100ms);
+  EXPECT_EQ(sut.status(t0 + 100ms).unserved_subject_count(), 3u);
+  sut.on_peer_status(peer, t0 + 100ms);
+  st = sut.status(t0 + 200ms);
+  EXPECT_EQ(st.peer_shards_heard(), 1u);
+  EXPECT_EQ(st.unserved_subject_count(), 0u);
+  EXPECT_EQ(st.unserved_subjects_size(), 0);
+  // Silent for longer than the peer timeout: unserved again.
+  st = sut.status(t0 + 700ms);
+  EXPECT_EQ(st.peer_shards_heard(), 0u);
+  EXPECT_EQ(st.unserved_subject_count(), 3u);
+  // Subjects not seen within the subject timeout are forgotten, and so no longer reported.
+  sut.expire(t0 + 1500ms);
+  EXPECT_EQ(sut.status(t0 + 1500ms).unserved_subject_count(), 0u);
 }
 
 TEST(InterpolatePose, SlerpsRotationsAndLerpsTheRoot) {

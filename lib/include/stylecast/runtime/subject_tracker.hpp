@@ -92,6 +92,10 @@ struct TrackerOptions {
   /// messages of the others are counted and dropped before any state is kept for them.
   std::uint32_t shard_index = 0;
   std::uint32_t shard_count = 1;
+  /// A shard counts as served while a NodeStatus of its node (same shard_count, that
+  /// shard_index) arrived within this; the other shards' subjects seen since then without
+  /// one are reported unserved (NodeStatus.unserved_subjects).
+  std::chrono::milliseconds shard_peer_timeout{500};
 };
 
 /// The shard (0 .. count-1) of a subject id: FNV-1a 64 of the id modulo count, the same on
@@ -209,7 +213,10 @@ class SubjectTracker {
   void on_style(const msgs::StyleDemo& msg, Clock::time_point now);
   /// A message the codec rejected: counted on its subject when the topic names one.
   void on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now);
-  /// Dispatches a decoded envelope (prediction/status messages are ignored).
+  /// The status of another node: with sharding on, a peer of the same shard_count is heard
+  /// (its shard counts as served); any other status is ignored.
+  void on_peer_status(const msgs::NodeStatus& msg, Clock::time_point now);
+  /// Dispatches a decoded envelope (predictions are ignored).
   void on_envelope(const transport::Envelope& envelope, Clock::time_point now);
 
   /// Drops subjects silent for longer than the timeout; returns their ids.
@@ -239,6 +246,8 @@ class SubjectTracker {
   std::size_t pending_bytes() const { return pending_bytes_; }
   /// Status of everything (header left to the caller).
   msgs::NodeStatus status(Clock::time_point now) const;
+  /// Unserved subjects named in a status (all are counted).
+  static constexpr std::size_t kMaxUnservedListed = 64;
 
   int horizon() const { return horizon_; }
   int stride() const { return stride_; }
@@ -274,6 +283,10 @@ class SubjectTracker {
   std::deque<msgs::SubjectStatus> dropped_;
   std::uint64_t subjects_dropped_ = 0;
   std::uint64_t other_shard_messages_ = 0;
+  // Subjects of the other shards, last seen (at most max_subjects, forgotten after the
+  // subject timeout), and when each shard's node was last heard.
+  std::map<std::string, Clock::time_point, std::less<>> other_shard_subjects_;
+  std::vector<std::optional<Clock::time_point>> shard_heard_;
   std::size_t pending_bytes_ = 0;
   LatencyWindow all_latency_;
   std::vector<Notice> notices_;
