@@ -127,7 +127,11 @@ void validate(const NodeConfig& c, const std::function<std::string(const std::st
   at_least("max-bridge", c.max_bridge_frames, 0);
   positive("subject-timeout", c.subject_timeout_s);
   positive("status-period", c.status_period_s);
-  if (!(c.log_period_s >= 0) || !std::isfinite(c.log_period_s)) fail("log-period", "must be >= 0 (seconds)");
+  if (!(c.log_period_s >= 0) || !std::isfinite(c.log_period_s)) {
+    std::ostringstream os;
+    os << "must be >= 0 (seconds), got " << c.log_period_s;
+    fail("log-period", os.str());
+  }
   in("threads", c.threads, 1, 64);
   in("max-message-bytes", c.max_message_bytes, std::size_t{1024}, std::size_t{1} << 30);
   in("max-subjects", c.max_subjects, std::size_t{1}, std::size_t{1} << 20);
@@ -240,49 +244,48 @@ ParsedArgs parse_args(int argc, char** argv) {
       ->type_name("DIR");
   app.add_option("--name", name, "Node name: status/<name>, publisher id (default node)");
   app.add_option("--window", window, "m: frames per published window (default: the model's window)")
-      ->check(stylecast::cli::positive());
+      ->check(stylecast::cli::number());
   app.add_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)")
-      ->check(stylecast::cli::non_negative());
+      ->check(stylecast::cli::number());
   app.add_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)")
-      ->check(stylecast::cli::positive());
+      ->check(stylecast::cli::number());
   app.add_option("--subjects", subjects, "Serve only these subjects (default: every subject heard)")
       ->type_name("NAME ...");
   app.add_option("--style-library", style_library, "Directory of BVH demonstrations: presets by file stem")
       ->type_name("DIR");
   app.add_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)")
-      ->check(stylecast::cli::positive());
+      ->check(stylecast::cli::number());
   app.add_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
-                                             "history (default 5)")->check(stylecast::cli::non_negative());
+                                             "history (default 5)")->check(stylecast::cli::number());
   app.add_option("--status-period", status_period, "Seconds between status messages (default 1)")
-      ->check(stylecast::cli::positive());
-  app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)")
-      ->check(CLI::IsMember({"eigen", "torch"}));
-  app.add_option("--threads", threads, "Inference threads (default 1)")->check(stylecast::cli::in_range(1, 64));
+      ->check(stylecast::cli::number());
+  app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)");
+  app.add_option("--threads", threads, "Inference threads (default 1)")->check(stylecast::cli::number());
   app.add_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)")
-      ->check(stylecast::cli::non_negative());
+      ->check(stylecast::cli::number());
   app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
-      ->check(stylecast::cli::in_range(std::size_t{1024}, std::size_t{1} << 30));
+      ->check(stylecast::cli::number());
   app.add_option("--max-subjects", max_subjects,
                  "Subjects tracked at once; messages naming one more are counted as subject_limit on the "
                  "status and not kept, until a subject times out (default 1024)")
-      ->check(stylecast::cli::in_range(std::size_t{1}, std::size_t{1} << 20));
+      ->check(stylecast::cli::number());
   app.add_option("--pub-hwm", pub_hwm,
                  "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
                  "the memory it costs (default 1000)")
-      ->check(stylecast::cli::in_range(1, 1000000));
+      ->check(stylecast::cli::number());
   app.add_option("--adapt-steps", adapt_steps,
                  "Adapt the decoder to each style demonstration with this many gradient steps, in a worker "
                  "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
                  "default " + std::to_string(d.adapt_steps) + ")")
-      ->check(stylecast::cli::in_range(0, 1000));
+      ->check(stylecast::cli::number());
   app.add_option("--adapt-max-seconds", adapt_max_seconds,
                  "Time budget of one adaptation: it stops after the step that passes it, and the status "
                  "says how many steps it took (0: no budget; default 2)")
-      ->check(stylecast::cli::in_range(0.0, 3600.0));
+      ->check(stylecast::cli::number());
   app.add_option("--max-adapted", max_adapted,
                  "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
                  "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
-      ->check(stylecast::cli::in_range(std::size_t{0}, std::size_t{100000}));
+      ->check(stylecast::cli::number());
   app.add_option("--shard", shard,
                  "Serve only the subjects of shard I of N (FNV-1a of the subject id modulo N; N nodes with "
                  "0/N .. N-1/N behind one stylecast proxy serve every subject once; default 0/1: all)")
@@ -337,8 +340,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (allow_publishers) c.allow_publishers = *allow_publishers;
   if (allow_subscribers) c.allow_subscribers = *allow_subscribers;
   if (c.model.empty()) c.model = default_model_dir();
-  // Every value is checked here, wherever it came from: the flag's name when it was given,
-  // else the config file and key (CLI11 has checked the flags' syntax already).
+  // Every value's range is checked here, and only here, wherever it came from: the flag's name
+  // when it was given, else the config file and key (CLI11 has checked that numbers are numbers).
   auto where = [&](const std::string& key) {
     return config_file.empty() || app.count("--" + key) > 0 ? "--" + key : config_file + ": " + key;
   };

@@ -223,11 +223,12 @@ int main(int argc, char** argv) {
                   now);
       }
       // Subscribers that failed theirs (no CURVE, PLAIN, a forged key, not ZMTP): dropped by libzmq.
+      // libzmq names the endpoint they connected to (ours), not their address.
       if (pub.handshake_failure_count() > subscriber_handshake_failures_logged) {
         subscriber_handshake_failures_logged = pub.handshake_failure_count();
         if (const auto failure = pub.last_handshake_failure())
           log.log(LogLevel::kWarning, "", "subscriber-handshake:" + failure->endpoint,
-                  "handshake with subscriber " + failure->endpoint + " failed: " + failure->reason +
+                  "a subscriber's handshake on " + failure->endpoint + " failed: " + failure->reason +
                       " (" + std::to_string(subscriber_handshake_failures_logged) + " so far)",
                   now);
       }

@@ -167,7 +167,7 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
     return comparable() >= 15 && it != seen.status.end() && it->second.auth().publishers_rejected() > 0 &&
            it->second.auth().subscribers_rejected() > 0 && stranger->handshake_failure_count() > 0 &&
            plain->handshake_failure_count() > 0 && it->second.auth().subscriber_handshake_failures() > 0 &&
-           guarded_log().find("handshake with subscriber") != std::string::npos &&
+           guarded_log().find("a subscriber's handshake on tcp://") != std::string::npos &&
            guarded_log().find(sim_b_key) != std::string::npos &&
            guarded_log().find(stranger_key) != std::string::npos;
   };
@@ -236,7 +236,7 @@ TEST(SecurityIntegration, OnlyTheListedPublisherIsHeardAndOnlyTheListedSubscribe
   EXPECT_NE(log.find("CURVE: rejected subscriber key " + stranger_key), std::string::npos) << log;
   EXPECT_NE(log.find("CURVE: accepted publisher 'sim-a' (key " + sim_a_key + ")"), std::string::npos) << log;
   EXPECT_NE(log.find("CURVE: accepted subscriber 'viewer' (key " + viewer_key + ")"), std::string::npos) << log;
-  EXPECT_NE(log.find("handshake with subscriber 127.0.0.1:"), std::string::npos) << log;
+  EXPECT_NE(log.find("a subscriber's handshake on tcp://127.0.0.1:"), std::string::npos) << log;
 
   // The subscribers without a listed key (or without CURVE) got nothing at all.
   take_in(*stranger, unlisted_seen);

@@ -11,6 +11,7 @@
 #include <regex>
 
 #include "stylecast/transport/socket.hpp"
+#include "stylecast/transport/topic_stats.hpp"
 #include "transport_samples.hpp"
 
 namespace stylecast::transport {
@@ -291,18 +292,43 @@ TEST(Socket, HighWaterMarksBoundTheQueue) {
   }()); }));
   drain(sut);
 
+  // The subscriber stalls while 1000 sequence-numbered messages go out: publishing never
+  // blocks, the queue holds what the high-water marks allow, and the rest is dropped.
   constexpr int kSent = 1000;
+  auto send = [&](int i) {
+    msgs::PoseFrame m = test::sample_pose_msg(static_cast<std::uint64_t>(i));
+    m.mutable_header()->set_subject_id("S1");
+    pub.stamp(pose_topic("S1"), *m.mutable_header());
+    pub.publish(pose_topic("S1"), m);
+  };
   const auto start = Clock::now();
-  for (int i = 0; i < kSent; ++i) pub.publish(pose_topic("S1"), test::sample_pose_msg(i));
+  for (int i = 0; i < kSent; ++i) send(i);
   EXPECT_LT(Clock::now() - start, 5s) << "publishing blocked";
+  TopicStatistics stats;
   int received = 0;
-  while (auto got = sut.receive(100ms)) {
-    ASSERT_TRUE(*got) << got->error().message;
-    ++received;
-  }
-  std::cout << "[ hwm       ] " << received << " of " << kSent << " queued with SNDHWM = RCVHWM = 10\n";
-  EXPECT_GT(received, 0);
-  EXPECT_LE(received, 2 * (options.send_high_water_mark + options.receive_high_water_mark));
+  auto take = [&](std::chrono::milliseconds quiet) {
+    while (auto got = sut.receive(quiet)) {
+      ASSERT_TRUE(*got) << got->error().message;
+      stats.feed(**got, Clock::now());
+      ++received;
+    }
+  };
+  take(100ms);
+  const int queued = received;
+  // Resumed: one more message, and the receiver's gap detector accounts for every drop.
+  const auto resumed = receive_while_sending(sut, [&] { send(kSent); });
+  ASSERT_TRUE(resumed && *resumed);
+  stats.feed(**resumed, Clock::now());
+  ++received;
+  take(50ms);
+  std::cout << "[ hwm       ] " << queued << " of " << kSent << " queued with SNDHWM = RCVHWM = 10\n";
+  EXPECT_GT(queued, 0);
+  EXPECT_LE(queued, 2 * (options.send_high_water_mark + options.receive_high_water_mark));
+  const SequenceCounts c = stats.report(pose_topic("S1"))->sequence;
+  const std::uint64_t sent_in_all = stats.report(pose_topic("S1"))->publishers.front().last_sequence;
+  EXPECT_EQ(static_cast<std::uint64_t>(received) + c.missing, sent_in_all) << "every drop is counted, exactly";
+  EXPECT_EQ(c.missing, static_cast<std::uint64_t>(kSent - queued)) << "the drops are what did not fit the queue";
+  EXPECT_EQ(c.duplicates + c.out_of_order + c.restarts, 0u);
 }
 
 // ZMQ_MAXMSGSIZE: the subscriber drops a connection that sends an oversize frame; the

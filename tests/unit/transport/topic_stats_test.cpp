@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include <chrono>
 #include <cstdint>
 #include <initializer_list>
@@ -25,7 +27,7 @@ msgs::Header header(std::uint64_t sequence, const std::string& publisher = "sim"
 }
 
 // Feeds `sequences` on one topic, one every 10 ms.
-SequenceCounts counts_after(std::initializer_list<std::uint64_t> sequences) {
+SequenceCounts counts_after(const std::vector<std::uint64_t>& sequences) {
   TopicStatistics sut;
   Clock::time_point t = kT0;
   for (std::uint64_t s : sequences) {
@@ -155,6 +157,21 @@ TEST(TopicStatisticsSequence, SkippedNumbersAreMissingInGaps) {
   EXPECT_EQ(c.gaps, 2u);
   EXPECT_EQ(c.duplicates, 0u);
   EXPECT_EQ(c.out_of_order, 0u);
+}
+
+TEST(TopicStatisticsSequence, TwoSingleLossesAreTwoDropsAndARestartAfterTenThousandIsNotALoss) {
+  const SequenceCounts c = counts_after({1, 2, 4, 6, 7});
+  EXPECT_EQ(c.missing, 2u) << describe(c);  // 3 and 5
+  EXPECT_EQ(c.gaps, 2u);
+  EXPECT_EQ(c.duplicates + c.out_of_order + c.restarts, 0u);
+  std::vector<std::uint64_t> restarted;
+  for (std::uint64_t i = 1; i <= 10000; ++i) restarted.push_back(i);
+  for (std::uint64_t i = 1; i <= 3; ++i) restarted.push_back(i);
+  const SequenceCounts r = counts_after(restarted);
+  EXPECT_EQ(r.restarts, 1u) << describe(r);
+  EXPECT_EQ(r.missing, 0u);
+  EXPECT_EQ(r.duplicates, 0u);
+  EXPECT_EQ(r.out_of_order, 0u);
 }
 
 TEST(TopicStatisticsSequence, LateNumberIsOutOfOrderAndNoLongerMissing) {

@@ -30,26 +30,32 @@ bool parse(const std::string& text, T& v) {
 }
 }  // namespace detail
 
+namespace detail {
+/// A number passing `test`, else "must be WHAT, got TEXT".
+template <typename Test>
+CLI::Validator bound(Test test, const std::string& what, const std::string& name) {
+  return CLI::Validator(
+      [test, what](std::string& text) -> std::string {
+        double v = 0;
+        if (!parse(text, v)) return "'" + text + "' is not a number";
+        return test(v) ? std::string() : "must be " + what + ", got " + text;
+      },
+      what, name);
+}
+}  // namespace detail
+
+/// Any number: "'many' is not a number". For options whose range a program checks itself,
+/// in one place for its flags and its config file (stylecast-node's validate()).
+inline CLI::Validator number() {
+  return detail::bound([](double) { return true; }, "a number", "NUMBER");
+}
 /// Accepts numbers > 0: "must be > 0, got 0".
 inline CLI::Validator positive() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        double v = 0;
-        if (!detail::parse(text, v)) return "'" + text + "' is not a number";
-        return v > 0 ? std::string() : "must be > 0, got " + text;
-      },
-      "> 0", "POSITIVE");
+  return detail::bound([](double v) { return v > 0; }, "> 0", "POSITIVE");
 }
-
 /// Accepts numbers >= 0: "must be >= 0, got -3".
 inline CLI::Validator non_negative() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        double v = 0;
-        if (!detail::parse(text, v)) return "'" + text + "' is not a number";
-        return v >= 0 ? std::string() : "must be >= 0, got " + text;
-      },
-      ">= 0", "NONNEGATIVE");
+  return detail::bound([](double v) { return v >= 0; }, ">= 0", "NONNEGATIVE");
 }
 
 /// Accepts lo <= v <= hi: "must be in [1, 64], got 0".

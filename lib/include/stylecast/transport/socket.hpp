@@ -97,7 +97,9 @@ class Context {
 /// A peer's ZMTP handshake that failed: CURVE on one side only, a refused or forged key, bytes
 /// that are not ZMTP. libzmq drops such a connection without a word; the sockets count them.
 struct HandshakeFailure {
-  std::string endpoint;  ///< the peer as libzmq reports it (a numeric address for tcp://)
+  /// As libzmq reports it: the peer's endpoint (numeric for tcp://) on a connecting socket,
+  /// the endpoint the peer came in on for a bound one.
+  std::string endpoint;
   std::string reason;    ///< what failed and the likely cause, one line
 };
 
