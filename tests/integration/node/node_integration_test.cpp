@@ -169,8 +169,8 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
   {
     std::ofstream os(scenario);
     os << "subjects:\n  walker: {bvh: " << take("walk_normal_001").string() << ", loop: true}\n"
-       << "events:\n  - {at: 5.5, subject: walker, style_preset: elderly}\n"
-       << "  - {at: 7.0, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
+       << "events:\n  - {at: 9.0, subject: walker, style_preset: elderly}\n"
+       << "  - {at: 10.5, subject: walker, style_demo: {bvh: " << take("walk_elderly_001").string()
        << ", from: 0, to: 60, name: old}}\n";
   }
   NodeRun styled({"--scenario", scenario.string()},
@@ -198,15 +198,21 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
   std::map<std::uint64_t, msgs::PredictedWindow> a, b;
   for (const auto& w : styled.windows["walker"]) (w.header().publisher_id() == "styled" ? a : b)[w.first_frame_index()] = w;
   // The first window under the preset; before it, once both nodes have a full history and
-  // have re-encoded the style from it (frames P-20..P-1), both predict the same.
+  // have re-encoded the style from it, both predict the same. A node that started late (the
+  // plain one starts second, and loading takes seconds on a loaded machine) has both 90
+  // frames after its first window: the 60 frames b is encoded from, then the next 30-frame
+  // re-encoding (its epochs are the same on both nodes).
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  const std::uint64_t settled = std::max(a.begin()->first, b.begin()->first) + 90;
   std::uint64_t first_styled = 0;
   for (const auto& [frame, w] : a)
     if (w.style().source() != msgs::STYLE_SOURCE_HISTORY && first_styled == 0) first_styled = frame;
-  ASSERT_GT(first_styled, 20u);
+  ASSERT_GT(first_styled, settled + 15) << "the nodes started too late to be compared before the switch";
   int same_before = 0, differ_after = 0, compared_after = 0;
   for (const auto& [frame, wa] : a) {
     auto it = b.find(frame);
-    if (it == b.end() || frame + 20 < first_styled) continue;
+    if (it == b.end() || frame < settled) continue;
     const msgs::PredictedWindow& pa = wa;  // structured bindings cannot be captured in C++17 (clang)
     const msgs::PredictedWindow& pb = it->second;
     const auto d = test::difference(pa.joint_positions_size(), [&](int i) { return pa.joint_positions(i); },
@@ -215,14 +221,14 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
     if (frame < first_styled) {
       EXPECT_EQ(wa.style().source(), msgs::STYLE_SOURCE_HISTORY);
       // Float rounding only (tests/support/float_rounding.hpp): a few ulps of the largest
-      // coordinate, against differences of 1e-2 cm and more below.
-      ASSERT_LT(d.tolerance(), 1e-2 / 5) << "the rounding bound would hide a style switch";
+      // coordinate, which grows as the looped walk goes on; a style switch moves the windows
+      // by more than ten times that (below).
       EXPECT_LE(diff, d.tolerance()) << "frame " << frame << ": same input, same style, different windows";
       ++same_before;
     } else {
       EXPECT_EQ(it->second.style().source(), msgs::STYLE_SOURCE_HISTORY);  // the plain node has no presets
       ++compared_after;
-      if (diff > 1e-2) ++differ_after;
+      if (diff > 10 * d.tolerance()) ++differ_after;
     }
   }
   EXPECT_GE(same_before, 15);

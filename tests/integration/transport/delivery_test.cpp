@@ -79,15 +79,16 @@ TEST(Delivery, TenThousandPacedFramesAndBurstsArriveAllOnceInOrder) {
   // Generous bound: 100 s of paced frames, then the bursts; a stuck stream fails, not hangs.
   const auto deadline = Clock::now() + std::chrono::seconds(static_cast<long>(kPaced / kRateHz) + 120);
   bool go_sent = false;
+  int quiet_after_exit = 0;
   while (measured < expected_total && Clock::now() < deadline) {
     auto got = sub.receive(200ms);
     if (!got) {
-      if (publisher.wait_for_exit(0ms)) {
-        // Exited: whatever it sent is queued here already or lost; one more quiet second.
-        if (!sub.receive_raw(1s)) break;
-      }
+      // Exited (its linger hands over what it queued): five quiet receives in a row, and
+      // whatever has not come will not.
+      if (publisher.wait_for_exit(0ms) && ++quiet_after_exit >= 5) break;
       continue;
     }
+    quiet_after_exit = 0;
     const auto now = Clock::now();
     if (!*got) {
       ++rejected;

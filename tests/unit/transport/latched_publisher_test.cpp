@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "stylecast/transport/latched_publisher.hpp"
+#include "stylecast/transport/topic_stats.hpp"
 #include "transport_samples.hpp"
 
 namespace stylecast::transport {
@@ -13,6 +14,9 @@ using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
 TEST(LatchedPublisher, LateSubscriberGetsTheStateWithinOneSecond) {
+  // The slow joiner: skeleton and style were published before anyone listened; poses stream
+  // at 100 Hz. A late subscriber has both latched messages within 1 s, and from its first
+  // pose on it misses none (the receivers' gap detector).
   Context context;
   Publisher pub(context, "sim");
   const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
@@ -20,25 +24,59 @@ TEST(LatchedPublisher, LateSubscriberGetsTheStateWithinOneSecond) {
   msgs::Skeleton skeleton = test::sample_skeleton_msg();
   pub.stamp(skeleton_topic("S1"), *skeleton.mutable_header());
   sut.publish(skeleton_topic("S1"), skeleton);  // nobody is listening yet: lost
+  msgs::StyleDemo style = test::sample_style_demo_preset();
+  pub.stamp(style_topic("S1"), *style.mutable_header());
+  sut.publish(style_topic("S1"), style);
+  std::uint64_t frame = 0;
+  auto send_pose = [&] {
+    msgs::PoseFrame pose = test::sample_pose_msg(frame++);
+    pose.mutable_header()->set_subject_id("S1");
+    pub.stamp(pose_topic("S1"), *pose.mutable_header());
+    pub.publish(pose_topic("S1"), pose);
+  };
 
   Subscriber late(context);
   const auto joined = Clock::now();
   late.connect(endpoint);
   late.subscribe(skeleton_topic("S1"));
-  std::optional<Result<Envelope, DecodeFailure>> got;
-  while (!got && Clock::now() - joined < 2s) {
+  late.subscribe(style_topic("S1"));
+  late.subscribe(pose_topic("S1"));
+  std::optional<msgs::Skeleton> got_skeleton;
+  std::optional<msgs::StyleDemo> got_style;
+  std::optional<Clock::duration> skeleton_after, style_after;
+  TopicStatistics poses;
+  std::uint64_t poses_received = 0;
+  auto next_pose = Clock::now();
+  while ((!got_skeleton || !got_style || poses_received < 50) && Clock::now() - joined < 3s) {
+    if (Clock::now() >= next_pose) {
+      send_pose();
+      next_pose += 10ms;
+    }
     sut.poll();
-    got = late.receive(10ms);
+    auto got = late.receive(2ms);
+    if (!got) continue;
+    ASSERT_TRUE(*got) << got->error().message;
+    const auto at = Clock::now() - joined;
+    if (const auto* k = std::get_if<msgs::Skeleton>(&(*got)->message); k && !got_skeleton) got_skeleton = *k, skeleton_after = at;
+    if (const auto* d = std::get_if<msgs::StyleDemo>(&(*got)->message); d && !got_style) got_style = *d, style_after = at;
+    if (std::holds_alternative<msgs::PoseFrame>((*got)->message)) {
+      poses.feed(**got, Clock::now());
+      ++poses_received;
+    }
   }
-  const auto waited = Clock::now() - joined;
-  ASSERT_TRUE(got) << "the latched skeleton never arrived";
-  ASSERT_TRUE(*got) << got->error().message;
-  EXPECT_LT(waited, 1s);
+  ASSERT_TRUE(got_skeleton) << "the latched skeleton never arrived";
+  ASSERT_TRUE(got_style) << "the latched style never arrived";
+  EXPECT_LT(*skeleton_after, 1s);
+  EXPECT_LT(*style_after, 1s);
   std::cout << "[ latched   ] late subscriber had the skeleton after "
-            << std::chrono::duration_cast<std::chrono::milliseconds>(waited).count() << " ms\n";
-  const auto& received = std::get<msgs::Skeleton>((*got)->message);
-  EXPECT_EQ(received.header().sequence(), skeleton.header().sequence()) << "a re-send is the same message";
-  EXPECT_EQ(received.SerializeAsString(), skeleton.SerializeAsString());
+            << std::chrono::duration_cast<std::chrono::milliseconds>(*skeleton_after).count() << " ms, the style after "
+            << std::chrono::duration_cast<std::chrono::milliseconds>(*style_after).count() << " ms\n";
+  EXPECT_EQ(got_skeleton->header().sequence(), skeleton.header().sequence()) << "a re-send is the same message";
+  EXPECT_EQ(got_skeleton->SerializeAsString(), skeleton.SerializeAsString());
+  EXPECT_EQ(got_style->SerializeAsString(), style.SerializeAsString());
+  ASSERT_GE(poses_received, 50u);
+  const SequenceCounts c = poses.report(pose_topic("S1"))->sequence;
+  EXPECT_TRUE(c.clean()) << "missing " << c.missing << ", duplicates " << c.duplicates << " after the first pose";
 }
 
 TEST(LatchedPublisher, PollResendsOnlyWhenThePeriodHasPassed) {
