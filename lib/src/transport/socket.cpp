@@ -358,13 +358,18 @@ struct Subscriber::Impl {
     bool pending = false;
   };
   std::map<std::string, Retry, std::less<>> retries;  // by endpoint as given to connect()
+  // Endpoints whose connection dropped, restored at the time unless libzmq reconnects them.
+  std::map<std::string, Clock::time_point, std::less<>> dropped;
+  static constexpr std::chrono::milliseconds kRestoreGrace{250};
   std::uint64_t handshake_failures = 0;
   std::optional<HandshakeFailure> last_failure;
 
   Impl(std::shared_ptr<detail::ContextState> state, const SocketOptions& socket_options)
       : context(std::move(state)),
         socket(make_socket(*context, zmq::socket_type::sub, socket_options)),
-        monitor(*context, socket, ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED | kHandshakeFailedEvents,
+        monitor(*context, socket,
+                ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_CONNECT_RETRIED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+                    kHandshakeFailedEvents,
                 "subscriber"),
         options(socket_options) {}
 
@@ -403,6 +408,7 @@ struct Subscriber::Impl {
     ++handshake_failures;
     last_failure = HandshakeFailure{address, handshake_reason(options.curve.role, event, value)};
     for (const std::string& endpoint : endpoints_of(address)) {
+      dropped.erase(endpoint);  // the back-off decides when it connects again
       Retry& retry = retries[endpoint];
       if (retry.pending) continue;
       try {
@@ -418,6 +424,7 @@ struct Subscriber::Impl {
 
   Clock::time_point next_retry_due() const {
     Clock::time_point due = Clock::time_point::max();
+    for (const auto& [endpoint, at] : dropped) due = std::min(due, at);
     for (const auto& [endpoint, retry] : retries)
       if (retry.pending) due = std::min(due, retry.due);
     return due;
@@ -426,9 +433,10 @@ struct Subscriber::Impl {
   // A peer that violates the protocol, e.g. sends a frame over ZMQ_MAXMSGSIZE, is a
   // "protocol error" for libzmq, which then closes the connection and, unlike after a
   // network error, never reconnects: one bad message would cut a node off its publisher
-  // for good. So on every DISCONNECTED event the endpoint is disconnected (if libzmq still
-  // has it) and connected anew; the subscriptions are re-sent by ZeroMQ itself. Endpoints
-  // whose handshake failed wait for their back-off instead.
+  // for good. So a DISCONNECTED endpoint that libzmq does not schedule for a reconnect
+  // (CONNECT_RETRIED) within kRestoreGrace is disconnected (if libzmq still has it) and
+  // connected anew; the subscriptions are re-sent by ZeroMQ itself. Endpoints whose
+  // handshake failed wait for their back-off instead.
   void restore_dropped_connections() {
     try {
       const Clock::time_point now = Clock::now();
@@ -447,14 +455,29 @@ struct Subscriber::Impl {
             on_handshake_failed(event->id, event->value, peer, now);
             break;
           case ZMQ_EVENT_DISCONNECTED:
+            // Not restored at once: what the peer sent before it went is still queued here
+            // and would go with the connection. libzmq says right after whether it will
+            // reconnect by itself (CONNECT_RETRIED: the peer closed, the network failed);
+            // after a protocol error it never does, and the grace period ends in a restore.
             for (const std::string& endpoint : endpoints_of(peer)) {
               auto it = retries.find(endpoint);
-              if (it == retries.end() || !it->second.pending) reconnect(endpoint);
+              if (it == retries.end() || !it->second.pending) dropped.emplace(endpoint, now + kRestoreGrace);
             }
+            break;
+          case ZMQ_EVENT_CONNECT_RETRIED:
+            for (const std::string& endpoint : endpoints_of(peer)) dropped.erase(endpoint);
             break;
           default:
             break;
         }
+      }
+      for (auto it = dropped.begin(); it != dropped.end();) {
+        if (it->second > now) {
+          ++it;
+          continue;
+        }
+        reconnect(it->first);
+        it = dropped.erase(it);
       }
       for (auto& [endpoint, retry] : retries) {
         if (!retry.pending || retry.due > now) continue;

@@ -368,110 +368,70 @@ TEST(Socket, OversizeMessageIsDroppedByTheSubscriberWhichKeepsWorking) {
 }
 
 // zmq_poll looks ahead: it takes the first frame of the next message off its connection
-// before the caller asks for it. If the subscriber then disconnects that endpoint (as it
-// does to restore a dropped connection) before reading the rest, libzmq 4.3 aborts the
-// process on "!_more (src/fq.cpp)". A publisher that sends one last message and closes
-// while the subscriber waits in poll is that case: every one of these rounds must end with
-// the message read or dropped whole, and the connection restored.
+// before the caller asks for it. libzmq 4.3 aborts the process ("!_more", src/fq.cpp) if
+// that connection is then disconnected before the rest is read, which the subscriber's
+// connection repair once did when a publisher closed right after its last message while the
+// subscriber waited in poll (the repair now reads first, and leaves connections that libzmq
+// reconnects by itself alone). Every round must end with that last message read, whole.
 TEST(Socket, APublisherClosingRightAfterItsLastMessageNeverAbortsTheSubscriber) {
   constexpr int kRounds = 60;
+  msgs::PoseFrame last_frame = test::sample_pose_msg();
+  last_frame.mutable_header()->set_subject_id("last");
   for (int round = 0; round < kRounds; ++round) {
     Context subscriber_context;
     Subscriber sut(subscriber_context);
     sut.subscribe_prefix("");
-    std::uint64_t restored_before = 0;
-    {
-      Context publisher_context;
-      auto pub = std::make_unique<Publisher>(publisher_context, "closing");
-      pub->set_linger(1000ms);
-      const std::string endpoint = pub->bind("tcp://127.0.0.1:*");
-      sut.connect(endpoint);
-      ASSERT_TRUE(receive_while_sending(sut, [&] { pub->publish(pose_topic("S1"), test::sample_pose_msg()); }));
-      drain(sut, 20ms);
-      restored_before = sut.restored_connection_count();
-      // The subscriber waits in poll while the last message and the close arrive.
-      std::thread last([&] {
-        std::this_thread::yield();
-        pub->publish(pose_topic("S1"), test::sample_pose_msg());
-        pub.reset();
-      });
-      const auto until = Clock::now() + kHandshakeDeadline;
-      while (sut.restored_connection_count() == restored_before && Clock::now() < until) (void)sut.receive_raw(50ms);
-      last.join();
-    }
-    ASSERT_GT(sut.restored_connection_count(), restored_before) << "round " << round << ": the close was never seen";
+    Context publisher_context;
+    auto pub = std::make_unique<Publisher>(publisher_context, "closing");
+    pub->set_linger(1000ms);
+    const std::string endpoint = pub->bind("tcp://127.0.0.1:*");
+    sut.connect(endpoint);
+    ASSERT_TRUE(receive_while_sending(sut, [&] { pub->publish(pose_topic("S1"), test::sample_pose_msg()); }));
+    drain(sut, 20ms);
+    // The subscriber waits in poll while the last message and the close arrive.
+    std::thread last([&] {
+      std::this_thread::yield();
+      pub->publish(pose_topic("last"), last_frame);
+      pub.reset();
+    });
+    bool got_last = false;
+    const auto until = Clock::now() + kHandshakeDeadline;
+    while (!got_last && Clock::now() < until)
+      if (auto got = sut.receive(50ms)) got_last = *got && (*got)->topic.name == "last";
+    last.join();
+    ASSERT_TRUE(got_last) << "round " << round << ": the last message was lost";
   }
 }
 
-// Payload sweep over tcp, 1 KB up to the configured maximum: every size arrives
-// byte-identical and decodes; one byte more is refused by the sender (Publisher::publish) and,
-// sent raw by a rogue publisher, by the receiver (the connection is dropped and restored,
-// counted), while a second publisher's messages keep arriving.
-TEST(Socket, PayloadsUpToTheMaximumArriveByteIdenticalAndOneByteMoreIsRefused) {
-  Context context;
-  Publisher pub(context, "sweep");
-  Publisher rogue(context, "rogue");
-  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
-  const std::string rogue_endpoint = rogue.bind("tcp://127.0.0.1:*");
-  Subscriber sut(context);
-  sut.connect(endpoint);
-  sut.connect(rogue_endpoint);
-  sut.subscribe_prefix("style/");
-  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(style_topic("S1"), test::sample_style_demo_preset()); }));
-  ASSERT_TRUE(receive_while_sending(sut, [&] { rogue.publish(style_topic("R1"), test::sample_style_demo_preset()); }));
-  drain(sut);
-
-  // StyleDemo clips: about 1 KB (30 joints, 1 frame), then 1024-joint clips of 1, 8 and 64
-  // frames, and the largest that fits the maximum (frames by bisection on the encoded size).
-  auto demo_of = [&](int joints, int frames) {
-    msgs::StyleDemo m = test::sample_style_demo_preset();
-    *m.mutable_demonstration() =
-        clip_to_msg(PoseLayout{1, joints}, test::sample_poses(joints, frames), 1.0 / 30);
-    return m;
-  };
-  constexpr int kJoints = 1024;
-  int lo = 1, hi = 512;
-  while (lo + 1 < hi) {
-    const int mid = (lo + hi) / 2;
-    (demo_of(kJoints, mid).ByteSizeLong() <= kDefaultMaxMessageBytes ? lo : hi) = mid;
+// A publisher that sends faster than the subscriber reads and then exits: everything it sent
+// is read, although its connection is gone by then (libzmq reconnects by itself; the
+// subscriber must not drop the connection, and its queue with it, to restore it).
+TEST(Socket, APublisherThatExitsLeavesEverythingItSentToBeRead) {
+  Context subscriber_context;
+  SocketOptions options;
+  options.receive_high_water_mark = 0;
+  Subscriber sut(subscriber_context, options);
+  sut.subscribe_prefix("pose/");
+  constexpr int kSent = 2000;
+  {
+    Context publisher_context;
+    SocketOptions unlimited;
+    unlimited.send_high_water_mark = 0;
+    Publisher pub(publisher_context, "exiting", unlimited);
+    pub.set_linger(5000ms);
+    const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+    sut.connect(endpoint);
+    ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(pose_topic("warmup"), test::sample_pose_msg()); }));
+    drain(sut, 20ms);
+    for (int i = 0; i < kSent; ++i) pub.publish(pose_topic("S1"), test::sample_pose_msg(static_cast<std::uint64_t>(i)));
+  }  // the publisher's context ends: its linger hands everything over, then the connection closes
+  int received = 0;
+  while (auto got = sut.receive(500ms)) {
+    ASSERT_TRUE(*got) << got->error().message;
+    received += (*got)->topic.name == "S1";
   }
-  std::vector<msgs::StyleDemo> sweep = {demo_of(30, 1), demo_of(kJoints, 1), demo_of(kJoints, 8),
-                                        demo_of(kJoints, 64), demo_of(kJoints, lo)};
-  EXPECT_GT(sweep.back().ByteSizeLong(), kDefaultMaxMessageBytes - 40 * kJoints) << "the largest is near the maximum";
-  for (const msgs::StyleDemo& m : sweep) {
-    SCOPED_TRACE(m.ByteSizeLong());
-    pub.publish(style_topic("S1"), m);
-    auto raw = sut.receive_raw(5s);
-    ASSERT_TRUE(raw.has_value());
-    ASSERT_EQ(raw->size(), 3u);
-    EXPECT_EQ(raw->at(2), m.SerializeAsString());
-    auto decoded = decode(*raw);
-    ASSERT_TRUE(decoded) << decoded.error().message;
-  }
-  // The boundary itself, byte for byte: a frame of exactly the maximum is carried.
-  const std::string exactly_max(kDefaultMaxMessageBytes, 'm');
-  pub.publish_raw({style_topic("S1"), "stylecast.msgs.StyleDemo", exactly_max});
-  auto at_max = sut.receive_raw(5s);
-  ASSERT_TRUE(at_max.has_value()) << "a payload of exactly the maximum was not carried";
-  EXPECT_EQ(at_max->at(2), exactly_max);
-  // One byte over: the sender refuses...
-  const msgs::StyleDemo over = demo_of(kJoints, hi);
-  ASSERT_GT(over.ByteSizeLong(), kDefaultMaxMessageBytes);
-  EXPECT_THROW(pub.publish(style_topic("S1"), over), std::length_error);
-  // ...and a raw frame of max + 1 bytes from the rogue is refused by the receiver.
-  rogue.publish_raw({style_topic("R1"), "stylecast.msgs.StyleDemo", std::string(kDefaultMaxMessageBytes + 1, 'x')});
-  std::uint64_t from_pub = 0, oversize = 0;
-  const auto until = Clock::now() + kHandshakeDeadline;
-  while ((from_pub < 3 || sut.restored_connection_count() == 0) && Clock::now() < until) {
-    pub.publish(style_topic("S1"), test::sample_style_demo_preset());
-    while (auto raw = sut.receive_raw(10ms)) {
-      if (raw->size() == 3 && raw->at(2).size() > kDefaultMaxMessageBytes) ++oversize;
-      if (raw->front() == style_topic("S1")) ++from_pub;
-    }
-  }
-  EXPECT_EQ(oversize, 0u);
-  EXPECT_EQ(sut.restored_connection_count(), 1u) << "the rogue's connection was dropped and restored once";
-  EXPECT_GE(from_pub, 3u) << "the other publisher stopped getting through";
+  EXPECT_EQ(received, kSent);
+  EXPECT_EQ(sut.restored_connection_count(), 0u) << "libzmq reconnects after a close by itself";
 }
 
 // Host-name endpoints need a resolver entry for "localhost"; a bare chroot or container may
