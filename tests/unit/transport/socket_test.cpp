@@ -434,6 +434,77 @@ TEST(Socket, APublisherThatExitsLeavesEverythingItSentToBeRead) {
   EXPECT_EQ(sut.restored_connection_count(), 0u) << "libzmq reconnects after a close by itself";
 }
 
+// Payload sweep over tcp, 1 KB up to the configured maximum: every size arrives
+// byte-identical and decodes; one byte more is refused by the sender (Publisher::publish) and,
+// sent raw by a rogue publisher, by the receiver (the connection is dropped and restored,
+// counted), while a second publisher's messages keep arriving.
+TEST(Socket, PayloadsUpToTheMaximumArriveByteIdenticalAndOneByteMoreIsRefused) {
+  Context context;
+  Publisher pub(context, "sweep");
+  Publisher rogue(context, "rogue");
+  const std::string endpoint = pub.bind("tcp://127.0.0.1:*");
+  const std::string rogue_endpoint = rogue.bind("tcp://127.0.0.1:*");
+  Subscriber sut(context);
+  sut.connect(endpoint);
+  sut.connect(rogue_endpoint);
+  sut.subscribe_prefix("style/");
+  ASSERT_TRUE(receive_while_sending(sut, [&] { pub.publish(style_topic("S1"), test::sample_style_demo_preset()); }));
+  ASSERT_TRUE(receive_while_sending(sut, [&] { rogue.publish(style_topic("R1"), test::sample_style_demo_preset()); }));
+  drain(sut);
+
+  // StyleDemo clips: about 1 KB (30 joints, 1 frame), then 1024-joint clips of 1, 8 and 64
+  // frames, and the largest that fits the maximum (frames by bisection on the encoded size).
+  auto demo_of = [&](int joints, int frames) {
+    msgs::StyleDemo m = test::sample_style_demo_preset();
+    *m.mutable_demonstration() =
+        clip_to_msg(PoseLayout{1, joints}, test::sample_poses(joints, frames), 1.0 / 30);
+    return m;
+  };
+  constexpr int kJoints = 1024;
+  int lo = 1, hi = 512;
+  while (lo + 1 < hi) {
+    const int mid = (lo + hi) / 2;
+    (demo_of(kJoints, mid).ByteSizeLong() <= kDefaultMaxMessageBytes ? lo : hi) = mid;
+  }
+  std::vector<msgs::StyleDemo> sweep = {demo_of(30, 1), demo_of(kJoints, 1), demo_of(kJoints, 8),
+                                        demo_of(kJoints, 64), demo_of(kJoints, lo)};
+  EXPECT_GT(sweep.back().ByteSizeLong(), kDefaultMaxMessageBytes - 40 * kJoints) << "the largest is near the maximum";
+  for (const msgs::StyleDemo& m : sweep) {
+    SCOPED_TRACE(m.ByteSizeLong());
+    pub.publish(style_topic("S1"), m);
+    auto raw = sut.receive_raw(5s);
+    ASSERT_TRUE(raw.has_value());
+    ASSERT_EQ(raw->size(), 3u);
+    EXPECT_EQ(raw->at(2), m.SerializeAsString());
+    auto decoded = decode(*raw);
+    ASSERT_TRUE(decoded) << decoded.error().message;
+  }
+  // The boundary itself, byte for byte: a frame of exactly the maximum is carried.
+  const std::string exactly_max(kDefaultMaxMessageBytes, 'm');
+  pub.publish_raw({style_topic("S1"), "stylecast.msgs.StyleDemo", exactly_max});
+  auto at_max = sut.receive_raw(5s);
+  ASSERT_TRUE(at_max.has_value()) << "a payload of exactly the maximum was not carried";
+  EXPECT_EQ(at_max->at(2), exactly_max);
+  // One byte over: the sender refuses...
+  const msgs::StyleDemo over = demo_of(kJoints, hi);
+  ASSERT_GT(over.ByteSizeLong(), kDefaultMaxMessageBytes);
+  EXPECT_THROW(pub.publish(style_topic("S1"), over), std::length_error);
+  // ...and a raw frame of max + 1 bytes from the rogue is refused by the receiver.
+  rogue.publish_raw({style_topic("R1"), "stylecast.msgs.StyleDemo", std::string(kDefaultMaxMessageBytes + 1, 'x')});
+  std::uint64_t from_pub = 0, oversize = 0;
+  const auto until = Clock::now() + kHandshakeDeadline;
+  while ((from_pub < 3 || sut.restored_connection_count() == 0) && Clock::now() < until) {
+    pub.publish(style_topic("S1"), test::sample_style_demo_preset());
+    while (auto raw = sut.receive_raw(10ms)) {
+      if (raw->size() == 3 && raw->at(2).size() > kDefaultMaxMessageBytes) ++oversize;
+      if (raw->front() == style_topic("S1")) ++from_pub;
+    }
+  }
+  EXPECT_EQ(oversize, 0u);
+  EXPECT_EQ(sut.restored_connection_count(), 1u) << "the rogue's connection was dropped and restored once";
+  EXPECT_GE(from_pub, 3u) << "the other publisher stopped getting through";
+}
+
 // Host-name endpoints need a resolver entry for "localhost"; a bare chroot or container may
 // have no /etc/hosts at all. Those tests say so and skip instead of timing out.
 bool localhost_resolves() {
