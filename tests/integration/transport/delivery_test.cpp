@@ -101,7 +101,6 @@ TEST(Delivery, TenThousandPacedFramesAndBurstsArriveAllOnceInOrder) {
       continue;
     }
     const auto& frame = std::get<msgs::PoseFrame>(e.message);
-    const std::string topic = transport::pose_topic(e.topic.name);
     stats.feed(e, now);
     PerTopic& t = topics[e.topic.name];
     if (t.received == 0) t.first = now;

@@ -463,6 +463,16 @@ std::string forged_zmtp_bytes(bool as_server) {
   return g;
 }
 
+// Reads what the ZeroMQ side answers until it closes (or 200 ms of silence), then closes.
+void drain_and_close(int fd) {
+  timeval timeout{0, 200000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  char sink[256];
+  while (::read(fd, sink, sizeof sink) > 0) {
+  }
+  ::close(fd);
+}
+
 // A TCP peer that is not ZeroMQ: it sends forged_zmtp_bytes and reads whatever comes back.
 class RawTcpPeer {
  public:
@@ -489,13 +499,8 @@ class RawTcpPeer {
         if (c < 0) continue;
         const std::string bytes = forged_zmtp_bytes(true);
         (void)!::write(c, bytes.data(), bytes.size());
-        char sink[256];
         ::shutdown(c, SHUT_WR);
-        timeval rtv{0, 200000};
-        ::setsockopt(c, SOL_SOCKET, SO_RCVTIMEO, &rtv, sizeof rtv);
-        while (::read(c, sink, sizeof sink) > 0) {
-        }
-        ::close(c);
+        drain_and_close(c);
       }
     });
     return p;
@@ -510,12 +515,7 @@ class RawTcpPeer {
     bool ok = ::connect(c, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
     const std::string bytes = forged_zmtp_bytes(false);
     ok = ok && ::write(c, bytes.data(), bytes.size()) == static_cast<ssize_t>(bytes.size());
-    char sink[256];
-    timeval rtv{0, 200000};
-    ::setsockopt(c, SOL_SOCKET, SO_RCVTIMEO, &rtv, sizeof rtv);
-    while (::read(c, sink, sizeof sink) > 0) {
-    }
-    ::close(c);
+    drain_and_close(c);
     return ok;
   }
   RawTcpPeer(RawTcpPeer&& o) noexcept
