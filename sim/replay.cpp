@@ -5,22 +5,13 @@
 #include <stdexcept>
 #include <system_error>
 
-#include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/h36m.hpp"
-#include "stylecast/data/pose_text.hpp"
+#include "stylecast/data/motion_file.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/transport/topic.hpp"
 
 namespace stylecast::sim {
 namespace {
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return extension;
-}
 
 bool valid_name_char(char c) {
   return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_' || c == '.' || c == '-';
@@ -31,31 +22,15 @@ bool valid_name_char(char c) {
 std::shared_ptr<const LoadedTake> load_take_file(const std::filesystem::path& path, const ClipOptions& options) {
   auto take = std::make_shared<LoadedTake>();
   take->source = path.string();
-  const std::string extension = lower_extension(path);
-  if (extension == ".bvh") {
-    take->clip = bvh::to_pose_clip(bvh::read_file(path));
-  } else if (extension == ".txt") {
+  data::MotionReadOptions read;
+  if (data::motion_format(path) == data::MotionFormat::kPoseText) {
     if (options.h36m_fps != 25 && options.h36m_fps != 50)
       throw InputError(take->source, "H3.6M files replay at 25 or 50 fps, not " + std::to_string(options.h36m_fps));
-    kinematics::PoseSequence poses = data::read_pose_text(path, data::kH36mPoseDim);
-    if (options.h36m_fps == 25) poses = data::keep_even_frames(poses);
-    // The wire speaks our rotation convention (pose_vector.hpp), not the file's transposed one,
-    // so every subscriber's FK and quaternions are right.
-    poses = data::h36m_to_canonical(poses);
-    take->clip.skeleton = data::h36m_skeleton();
-    take->clip.frame_time_s = options.h36m_fps == 25 ? data::kH36mFrameTimeS : data::kH36mFileFrameTimeS;
-    take->clip.poses = std::move(poses);
-  } else {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw InputError(take->source, "no such file");
-    throw InputError(take->source, "unknown take format '" + extension +
-                                       "': expected a .bvh file or an H3.6M exponential-map .txt file");
+    read.h36m_even_frames = options.h36m_fps == 25;
+    read.text_fps = options.h36m_fps;
+    read.text_layout_hint = "a .bvh take (only H3.6M's 99-value pose text replays)";
   }
-  if (take->clip.frame_count() == 0) throw InputError(take->source, "has no frames");
-  // The wire refuses NaN (pose_to_msg throws): find it here, where the file can be named.
-  for (int f = 0; f < take->clip.frame_count(); ++f)
-    if (!take->clip.poses.row(f).allFinite())
-      throw InputError(take->source, "frame " + std::to_string(f) + " has a non-finite value");
+  take->clip = data::read_motion(path, read).clip;
   take->layout = transport::PoseLayout::of(take->clip.skeleton);
   return take;
 }

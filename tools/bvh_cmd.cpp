@@ -1,6 +1,5 @@
 // stylecast bvh info|convert|positions: inspect BVH files, convert to and from pose-vector text, print FK.
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
@@ -9,13 +8,14 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "commands.hpp"
 #include "stylecast/common/cli.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/h36m.hpp"
+#include "stylecast/data/motion_file.hpp"
 #include "stylecast/data/pose_text.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 
@@ -167,51 +167,17 @@ struct ConvertOptions {
   double fps = 0.0;  // 0: from the template, or 25 for the built-in H3.6M skeleton
 };
 
-enum class FileKind { bvh, pose_text };
-
-FileKind kind_of(const std::string& path, const char* role) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext == ".bvh") return FileKind::bvh;
-  if (ext == ".txt") return FileKind::pose_text;
+data::MotionFormat format_of(const std::string& path, const char* role) {
+  if (const auto format = data::motion_format_of(path)) return *format;
   std::cerr << "stylecast: bvh convert: " << role << " " << path
             << ": unknown extension (expected .bvh or .txt pose vectors)\n";
   throw ExitRequest{2};
 }
 
-/// Skeleton, channel layout and frame time for pose text: from --skeleton, or the built-in
-/// H3.6M skeleton for 99-value poses.
-bvh::Motion pose_text_template(const ConvertOptions& opt, const kinematics::PoseSequence& poses) {
-  bvh::Motion layout;
-  if (!opt.skeleton.empty()) {
-    layout = bvh::read_file(opt.skeleton);
-    const int needed = kinematics::pose_dim(layout.skeleton.joint_count());
-    if (poses.cols() != needed)
-      throw InputError(opt.in, 1,
-                       "has " + std::to_string(poses.cols()) + " values a line, the skeleton of " + opt.skeleton +
-                           " (" + std::to_string(layout.skeleton.joint_count()) + " joints) needs " +
-                           std::to_string(needed));
-  } else if (poses.cols() == data::kH36mPoseDim) {
-    // A 99-value file without a template is an H3.6M file: run_convert maps its rotation
-    // convention to ours (pose_vector.hpp) before writing BVH.
-    layout.skeleton = data::h36m_skeleton();
-    layout.joint_channels = bvh::default_channel_layout(layout.skeleton);
-    layout.frame_time_s = data::kH36mFrameTimeS;
-  } else {
-    throw InputError(
-        opt.in, 1,
-        "has " + std::to_string(poses.cols()) +
-            " values a line: give --skeleton FILE.bvh (only 99-value H3.6M poses have a built-in skeleton)");
-  }
-  if (opt.fps > 0.0) layout.frame_time_s = 1.0 / opt.fps;
-  return layout;
-}
-
 void run_convert(const ConvertOptions& opt) {
-  const FileKind in_kind = kind_of(opt.in, "input");
-  const FileKind out_kind = kind_of(opt.out, "output");
-  if (in_kind == FileKind::bvh && (!opt.skeleton.empty() || opt.fps > 0.0)) {
+  const data::MotionFormat in_format = format_of(opt.in, "input");
+  const data::MotionFormat out_format = format_of(opt.out, "output");
+  if (in_format == data::MotionFormat::kBvh && (!opt.skeleton.empty() || opt.fps > 0.0)) {
     std::cerr << "stylecast: bvh convert: --skeleton and --fps apply to .txt input only\n";
     throw ExitRequest{2};
   }
@@ -222,33 +188,29 @@ void run_convert(const ConvertOptions& opt) {
   }
 
   int frames = 0;
-  if (in_kind == FileKind::bvh) {
+  if (in_format == data::MotionFormat::kBvh) {
     const bvh::Motion motion = bvh::read_file(opt.in);
     frames = motion.frame_count();
-    if (out_kind == FileKind::bvh)
+    if (out_format == data::MotionFormat::kBvh)
       bvh::write_file(opt.out, motion);
     else
       data::write_pose_text(opt.out, bvh::to_pose_clip(motion).poses);
-  } else {
+  } else if (out_format == data::MotionFormat::kPoseText) {
+    // Text to text is a rewrite of the values as they are, in no convention.
     const kinematics::PoseSequence poses = data::read_pose_text(opt.in);
     frames = static_cast<int>(poses.rows());
-    if (out_kind == FileKind::pose_text) {
-      data::write_pose_text(opt.out, poses);
-    } else {
-      const bvh::Motion layout = pose_text_template(opt, poses);
-      kinematics::PoseClip clip;
-      clip.skeleton = layout.skeleton;
-      clip.frame_time_s = layout.frame_time_s;
-      clip.poses = opt.skeleton.empty() ? data::h36m_to_canonical(poses) : poses;
-      bvh::Motion motion;
-      try {
-        motion = bvh::from_pose_clip(clip, layout.joint_channels);
-      } catch (const std::invalid_argument& e) {
-        // The template's channel layout cannot hold these poses (e.g. a joint without rotation channels).
-        throw InputError(opt.skeleton.empty() ? opt.in : opt.skeleton, e.what());
-      }
-      bvh::write_file(opt.out, motion);
-    }
+    data::write_pose_text(opt.out, poses);
+  } else {
+    data::MotionReadOptions read;
+    if (!opt.skeleton.empty()) read.text_layout = data::pose_text_layout_of(opt.skeleton);
+    read.text_fps = opt.fps;
+    read.text_layout_hint = "--skeleton FILE.bvh";
+    data::MotionFile motion = data::read_motion(opt.in, read);
+    frames = motion.clip.frame_count();
+    // Written as BVH, so in our convention (write_motion would give text back in the file's).
+    motion.format = data::MotionFormat::kBvh;
+    if (!opt.skeleton.empty()) motion.path = opt.skeleton;  // a layout that cannot hold the poses is the template's
+    data::write_motion(opt.out, motion, motion.clip.poses);
   }
   std::cout << "wrote " << opt.out << " (" << frames << " frames)\n";
 }
@@ -262,37 +224,6 @@ struct PositionsOptions {
   bool json = false;
 };
 
-/// Frames a..b-1 every step; "a:b" or "a" also accepted, negative b counts from the end.
-std::vector<int> frame_selection(const std::string& spec, int frame_count) {
-  int a = 0, b = frame_count, step = 1;
-  if (!spec.empty()) {
-    std::vector<std::string> parts;
-    std::size_t start = 0;
-    for (std::size_t i = 0; i <= spec.size(); ++i)
-      if (i == spec.size() || spec[i] == ':') {
-        parts.push_back(spec.substr(start, i - start));
-        start = i + 1;
-      }
-    auto number = [&](const std::string& text, int fallback) {
-      if (text.empty()) return fallback;
-      int v = 0;
-      const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-      if (r.ec != std::errc() || r.ptr != text.data() + text.size())
-        throw InputError("--frames", "'" + spec + "' is not a:b:step");
-      return v;
-    };
-    if (parts.size() > 3) throw InputError("--frames", "'" + spec + "' is not a:b:step");
-    a = number(parts[0], 0);
-    b = parts.size() > 1 ? number(parts[1], frame_count) : a + 1;
-    step = parts.size() > 2 ? number(parts[2], 1) : 1;
-    if (b < 0) b += frame_count;
-    if (step <= 0) throw InputError("--frames", "step must be positive");
-  }
-  std::vector<int> out;
-  for (int f = std::max(0, a); f < std::min(b, frame_count); f += step) out.push_back(f);
-  return out;
-}
-
 void run_positions(const PositionsOptions& opt) {
   const bvh::Motion motion = bvh::read_file(opt.file);
   const auto& names = motion.skeleton.joint_names;
@@ -301,7 +232,9 @@ void run_positions(const PositionsOptions& opt) {
   out["unit"] = motion.skeleton.length_unit;
   out["joints"] = names;
   out["frames"] = nlohmann::ordered_json::array();
-  for (int f : frame_selection(opt.frames, motion.frame_count())) {
+  const data::FrameRange range = opt.frames.empty() ? data::FrameRange{0, std::nullopt, 1}
+                                                    : data::FrameRange::parse(opt.frames, "--frames");
+  for (int f : range.frames_of(motion.frame_count())) {
     const kinematics::JointPositions p = bvh::joint_positions(motion, f);
     if (opt.json) {
       nlohmann::ordered_json positions = nlohmann::ordered_json::array();

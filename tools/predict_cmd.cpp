@@ -11,10 +11,9 @@
 
 #include "commands.hpp"
 #include "stylecast/common/cli.hpp"
-#include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
-#include "stylecast/data/pose_text.hpp"
+#include "stylecast/data/motion_file.hpp"
 #include "stylecast/model/motion_model.hpp"
 
 namespace stylecast::tools {
@@ -22,59 +21,28 @@ namespace {
 
 namespace fs = std::filesystem;
 
-enum class Format { Bvh, PoseText };
-
-Format format_of(const fs::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".bvh") return Format::Bvh;
-  if (ext == ".txt") return Format::PoseText;
-  throw InputError(path.string(), "unknown format (expected .bvh or an H3.6M exp-map .txt)");
-}
-
-/// A motion file as the model sees it, plus what is needed to write a result in its format.
-struct MotionFile {
-  fs::path path;
-  Format format = Format::Bvh;
-  kinematics::PoseSequence poses;
-  bvh::Motion motion;  // BVH: the parsed file (skeleton and channel layout for the output)
-  kinematics::Skeleton skeleton;
-};
-
-MotionFile read_motion(const fs::path& path, const model::MotionModel& model) {
-  MotionFile f;
-  f.path = path;
-  f.format = format_of(path);
+/// A motion file as the model sees it: BVH on the model's skeleton and rate, or pose text whose
+/// values are the model's pose vector, used frame by frame at the model's rate.
+data::MotionFile read_motion(const fs::path& path, const model::MotionModel& model) {
   const auto& info = model.info();
-  if (f.format == Format::Bvh) {
-    f.motion = bvh::read_file(path);
-    const auto clip = bvh::to_pose_clip(f.motion);
-    model.check_skeleton(clip.skeleton, path.string());
-    if (std::abs(clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
-      throw InputError(path.string(), "frame time " + std::to_string(clip.frame_time_s) + " s differs from the model's " +
-                                          std::to_string(info.frame_time_s) + " s (resample the file first)");
-    f.skeleton = clip.skeleton;
-    f.poses = clip.poses;
-  } else {
-    // Pose text carries no skeleton or rate: the frames are used as given, at the model's rate.
-    f.poses = data::read_pose_text(path, static_cast<std::size_t>(info.pose_dim()));
-    f.skeleton = info.skeleton;
-    // 99-value text is an H3.6M file: its rotations are in the files' transposed convention.
-    if (info.pose_dim() == data::kH36mPoseDim) f.poses = data::h36m_to_canonical(f.poses);
+  data::MotionReadOptions read;
+  data::PoseTextLayout layout;
+  layout.skeleton = info.skeleton;
+  layout.frame_time_s = info.frame_time_s;
+  layout.source = "the model";
+  // 99-value text is an H3.6M file: its rotations are in the files' transposed convention.
+  layout.h36m_convention = info.pose_dim() == data::kH36mPoseDim;
+  read.text_layout = layout;
+  data::MotionFile f = data::read_motion(path, read);
+  if (f.format == data::MotionFormat::kBvh) {
+    model.check_skeleton(f.clip.skeleton, path.string());
+    if (std::abs(f.clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
+      throw InputError(path.string(), "frame time " + std::to_string(f.clip.frame_time_s) +
+                                          " s differs from the model's " + std::to_string(info.frame_time_s) +
+                                          " s (resample the file first)");
   }
-  if (f.poses.rows() < 2) throw InputError(path.string(), "needs at least 2 frames");
+  if (f.clip.frame_count() < 2) throw InputError(path.string(), "needs at least 2 frames");
   return f;
-}
-
-void write_motion(const fs::path& path, const MotionFile& like, const kinematics::PoseSequence& poses,
-                  double frame_time_s) {
-  if (like.format == Format::Bvh) {
-    kinematics::PoseClip clip{like.skeleton, like.motion.frame_time_s, poses};
-    bvh::write_file(path, bvh::from_pose_clip(clip, like.motion.joint_channels));
-  } else {
-    (void)frame_time_s;
-    data::write_pose_text(path, poses.cols() == data::kH36mPoseDim ? data::h36m_from_canonical(poses) : poses);
-  }
 }
 
 /// "FILE" or "FILE:FROM:TO" (frames FROM .. TO-1 of the file).
@@ -102,15 +70,16 @@ ClipSpec parse_clip(const std::string& text) {
 }
 
 /// The clip's frames of its file. @throws InputError for a range outside the file.
-MotionFile read_clip(const ClipSpec& spec, const model::MotionModel& model, const char* what) {
-  MotionFile m = read_motion(spec.path, model);
+data::MotionFile read_clip(const ClipSpec& spec, const model::MotionModel& model, const char* what) {
+  data::MotionFile m = read_motion(spec.path, model);
   if (spec.range) {
     const auto [from, to] = *spec.range;
-    if (from < 0 || to > m.poses.rows() || to - from < 2)
+    kinematics::PoseSequence& poses = m.clip.poses;
+    if (from < 0 || to > poses.rows() || to - from < 2)
       throw InputError(spec.path.string(), std::string(what) + " range " + std::to_string(from) + ":" +
                                                std::to_string(to) + " is not within the file's " +
-                                               std::to_string(m.poses.rows()) + " frames (or shorter than 2)");
-    m.poses = m.poses.middleRows(from, to - from).eval();
+                                               std::to_string(poses.rows()) + " frames (or shorter than 2)");
+    poses = poses.middleRows(from, to - from).eval();
   }
   return m;
 }
@@ -138,10 +107,7 @@ void run_predict(const PredictOptions& opt) {
       batch = true;
       std::vector<fs::path> found;
       for (const auto& e : fs::directory_iterator(c)) {
-        if (!e.is_regular_file()) continue;
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
-        if (ext == ".bvh" || ext == ".txt") found.push_back(e.path());
+        if (e.is_regular_file() && data::motion_format_of(e.path())) found.push_back(e.path());
       }
       std::sort(found.begin(), found.end());
       if (found.empty()) throw InputError(c, "no .bvh or .txt files in the directory");
@@ -164,7 +130,7 @@ void run_predict(const PredictOptions& opt) {
   std::optional<Eigen::VectorXf> b;
   std::optional<model::Adaptation> adapted;
   if (!opt.demo.empty()) {
-    const auto demo = read_clip(parse_clip(opt.demo), model, "demo").poses;
+    const auto demo = read_clip(parse_clip(opt.demo), model, "demo").clip.poses;
     if (opt.adapt_steps > 0) {
       const auto ao = model::AdaptOptions::with_steps(opt.adapt_steps);
       if (demo.rows() < ao.min_demo_frames(cfg.window))
@@ -182,20 +148,20 @@ void run_predict(const PredictOptions& opt) {
 
   for (const auto& spec : inputs) {
     const fs::path& input = spec.path;
-    const MotionFile ctx = read_clip(spec, model, "context");
+    const data::MotionFile ctx = read_clip(spec, model, "context");
     // The policy reads the last `history` frames; b (prediction) the first demo_length frames
     // of what it is given: give it the most recent max(history, demo_length) frames.
-    const Eigen::Index keep = std::min<Eigen::Index>(ctx.poses.rows(), std::max(cfg.history, cfg.demo_length));
-    const kinematics::PoseSequence history = ctx.poses.bottomRows(keep);
+    const Eigen::Index keep = std::min<Eigen::Index>(ctx.clip.poses.rows(), std::max(cfg.history, cfg.demo_length));
+    const kinematics::PoseSequence history = ctx.clip.poses.bottomRows(keep);
     kinematics::PoseSequence result =
         b ? generator.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
     if (opt.include_context) {
-      kinematics::PoseSequence both(ctx.poses.rows() + result.rows(), ctx.poses.cols());
-      both << ctx.poses, result;
+      kinematics::PoseSequence both(ctx.clip.poses.rows() + result.rows(), ctx.clip.poses.cols());
+      both << ctx.clip.poses, result;
       result = std::move(both);
     }
     const fs::path out = batch ? fs::path(opt.out) / input.filename() : fs::path(opt.out);
-    write_motion(out, ctx, result, model.info().frame_time_s);
+    data::write_motion(out, ctx, result);
     std::cerr << (b ? "generated " : "predicted ") << opt.frames << " frames from " << input.string() << " -> "
               << out.string() << "\n";
   }

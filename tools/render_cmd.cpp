@@ -1,7 +1,6 @@
 // stylecast render: stick figures of motions side by side over time, as a PNG.
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -14,8 +13,7 @@
 #include "stylecast/common/cli.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/data/h36m.hpp"
-#include "stylecast/data/pose_text.hpp"
+#include "stylecast/data/motion_file.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/render/stick_figure.hpp"
 
@@ -40,56 +38,20 @@ struct RenderOptions {
   bool json = false;
 };
 
-/// "a:b:step" (b exclusive, negative b counts from the end), "a:b" or "a:"; empty: the default.
-struct FrameSpec {
-  int first = 0;
-  std::optional<int> end;
-  int step = 1;
-};
-
-FrameSpec parse_frame_spec(const std::string& spec) {
-  const auto bad = [&] { return InputError("--frames", "'" + spec + "' is not a:b:step (b exclusive, e.g. 0:90:10)"); };
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i <= spec.size(); ++i)
-    if (i == spec.size() || spec[i] == ':') {
-      parts.push_back(spec.substr(start, i - start));
-      start = i + 1;
-    }
-  if (parts.size() > 3) throw bad();
-  auto number = [&](const std::string& text) -> std::optional<int> {
-    if (text.empty()) return std::nullopt;
-    int v = 0;
-    const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
-    if (r.ec != std::errc() || r.ptr != text.data() + text.size()) throw bad();
-    return v;
-  };
-  FrameSpec out;
-  out.first = number(parts[0]).value_or(0);
-  if (parts.size() == 1) out.end = out.first + 1;  // "a": that frame alone
-  if (parts.size() > 1) out.end = number(parts[1]);
-  if (parts.size() > 2) out.step = number(parts[2]).value_or(1);
-  if (out.first < 0) throw InputError("--frames", "'" + spec + "': the first frame must not be negative");
-  if (out.step <= 0) throw InputError("--frames", "'" + spec + "': the step must be positive");
-  return out;
-}
-
 /// The frames of `spec` for these motions; the end must lie within every motion.
 std::vector<int> select_frames(const std::string& spec, const std::vector<render::StickMotion>& motions) {
   if (spec.empty()) return {};  // the library's default: up to 12 frames over the shortest motion
-  const FrameSpec range = parse_frame_spec(spec);
+  const data::FrameRange range = data::FrameRange::parse(spec, "--frames");
   const render::StickMotion* shortest = &motions.front();
   for (const auto& m : motions)
     if (m.frame_count() < shortest->frame_count()) shortest = &m;
   const int n = shortest->frame_count();
-  int end = range.end.value_or(n);
-  if (end < 0) end += n;
+  const int end = range.end_for(n);
   if (end > n)
     throw InputError("--frames", "'" + spec + "' reaches frame " + std::to_string(end - 1) + ", but " +
                                      shortest->label + " has " + std::to_string(n) + " frames (0.." +
                                      std::to_string(n - 1) + ")");
-  std::vector<int> frames;
-  for (int f = range.first; f < end; f += range.step) frames.push_back(f);
+  std::vector<int> frames = range.frames_of(n);
   if (frames.empty())
     throw InputError("--frames", "'" + spec + "' selects no frames (a must be less than b; the shortest motion has " +
                                      std::to_string(n) + " frames)");
@@ -97,32 +59,12 @@ std::vector<int> select_frames(const std::string& spec, const std::vector<render
 }
 
 render::StickMotion load_pose_text(const RenderOptions& opt, const std::string& path) {
-  const kinematics::PoseSequence poses = data::read_pose_text(path);
-  kinematics::PoseClip clip;
-  if (!opt.skeleton.empty()) {
-    const bvh::Motion layout = bvh::read_file(opt.skeleton);
-    const int needed = kinematics::pose_dim(layout.skeleton.joint_count());
-    if (poses.cols() != needed)
-      throw InputError(path, 1,
-                       "has " + std::to_string(poses.cols()) + " values a line, the skeleton of " + opt.skeleton +
-                           " (" + std::to_string(layout.skeleton.joint_count()) + " joints) needs " +
-                           std::to_string(needed));
-    clip.skeleton = layout.skeleton;
-    clip.frame_time_s = layout.frame_time_s;
-    clip.poses = poses;
-  } else if (poses.cols() == data::kH36mPoseDim) {
-    // H3.6M values: their rotation convention is the transpose of ours (pose_vector.hpp).
-    clip.skeleton = data::h36m_skeleton();
-    clip.frame_time_s = data::kH36mFrameTimeS;
-    clip.poses = data::h36m_to_canonical(poses);
-  } else {
-    throw InputError(
-        path, 1,
-        "has " + std::to_string(poses.cols()) +
-            " values a line: give --skeleton FILE.bvh (only 99-value H3.6M poses have a built-in skeleton)");
-  }
-  if (opt.fps > 0.0) clip.frame_time_s = 1.0 / opt.fps;
-  return render::stick_motion(clip, fs::path(path).stem().string());
+  data::MotionReadOptions read;
+  read.format = data::MotionFormat::kPoseText;
+  if (!opt.skeleton.empty()) read.text_layout = data::pose_text_layout_of(opt.skeleton);
+  read.text_fps = opt.fps;
+  read.text_layout_hint = "--skeleton FILE.bvh";
+  return render::stick_motion(data::read_motion(path, read).clip, fs::path(path).stem().string());
 }
 
 void run_render(const RenderOptions& opt) {
