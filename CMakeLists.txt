@@ -68,7 +68,7 @@ if(STYLECAST_FUZZ)
   # Coverage instrumentation for the libraries the fuzzers reach, not for the tests and tools
   # (10-15 % faster to build); only tests/fuzz links libFuzzer itself.
   foreach(fuzzed stylecast_motion stylecast_data stylecast_msgs stylecast_transport stylecast_launch stylecast_model
-                 stylecast_train stylecast_node_config)
+                 stylecast_train stylecast_node)
     target_compile_options(${fuzzed} PRIVATE -fsanitize=fuzzer-no-link)
   endforeach()
   add_subdirectory(tests/fuzz)

@@ -1,9 +1,11 @@
 # stylecast-node: subscribes to pose/skeleton/style topics, publishes predictions and status.
-add_library(stylecast_node_config STATIC config.cpp)
-target_include_directories(stylecast_node_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stylecast_node_config PUBLIC stylecast_runtime PRIVATE yaml-cpp CLI11::CLI11)
-target_compile_definitions(stylecast_node_config PRIVATE
+# stylecast_node is the node as a library (node.hpp's Node, config.hpp's reader); the executable
+# is its main() alone, so tests and bridges can run a Node in their own process.
+add_library(stylecast_node STATIC config.cpp node.cpp)
+target_include_directories(stylecast_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stylecast_node PUBLIC stylecast_runtime PRIVATE yaml-cpp CLI11::CLI11)
+target_compile_definitions(stylecast_node PRIVATE
   STYLECAST_DEFAULT_MODEL="${CMAKE_SOURCE_DIR}/models/bandai-locomotion")
 
 add_executable(stylecast-node main.cpp)
-target_link_libraries(stylecast-node PRIVATE stylecast_node_config stylecast_runtime)
+target_link_libraries(stylecast-node PRIVATE stylecast_node)

@@ -32,8 +32,8 @@ endif()
 stylecast_unit_tests(transport stylecast_transport)
 stylecast_unit_tests(runtime stylecast_runtime)
 stylecast_unit_tests(launch stylecast_launch)
-if(TARGET stylecast_node_config)
-  stylecast_unit_tests(node stylecast_node_config)  # node/config.cpp: the --config reader
+if(TARGET stylecast_node)
+  stylecast_unit_tests(node stylecast_node)  # the --config reader, and a Node in the test process
 endif()
 stylecast_unit_tests(render stylecast_render PkgConfig::CAIRO)  # cairo: reads the PNGs back
 if(TARGET test_render)

@@ -20,8 +20,8 @@ endfunction()
 stylecast_fuzzer(fuzz_bvh fuzz_bvh.cpp stylecast_motion)
 stylecast_fuzzer(fuzz_codec fuzz_codec.cpp stylecast_transport)
 stylecast_fuzzer(fuzz_launch fuzz_launch.cpp stylecast_launch)
-# node/config.cpp through its library (stylecast_node_config), the trainer's reader through stylecast_train.
-stylecast_fuzzer(fuzz_config fuzz_config.cpp stylecast_node_config stylecast_train)
+# node/config.cpp through its library (stylecast_node), the trainer's reader through stylecast_train.
+stylecast_fuzzer(fuzz_config fuzz_config.cpp stylecast_node stylecast_train)
 stylecast_fuzzer(fuzz_model_dir fuzz_model_dir.cpp stylecast_model)
 stylecast_fuzzer(fuzz_model_weights fuzz_model_dir.cpp stylecast_model)
 target_compile_definitions(fuzz_model_weights PRIVATE STYLECAST_FUZZ_WEIGHTS)
