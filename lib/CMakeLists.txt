@@ -30,14 +30,20 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)
 stylecast_area(stylecast_render DIRS render DEPS stylecast_motion PRIVATE_DEPS PkgConfig::CAIRO)
 
-# The motion model (behavior encoder, policy, model directory) and its trainer. libtorch is a
+# The motion model (behavior encoder, policy, model directory), the style classifier, and their
+# trainer. libtorch is a
 # private dependency: the public headers of both areas are free of torch.
 # zlib: weights.pt's ZIP structure and CRCs are checked before libtorch reads it (weights_archive.hpp).
 find_package(Torch REQUIRED)
 find_package(ZLIB REQUIRED)
 stylecast_area(stylecast_model DIRS model DEPS stylecast_data
                PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ZLIB::ZLIB)
-stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval PRIVATE_DEPS ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
+# What the trainer may use of the model's insides: the torch networks behind MotionModel and
+# StyleClassifier (lib/src/model/internal). No other area links it.
+add_library(stylecast_model_internal INTERFACE)
+target_include_directories(stylecast_model_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/model/internal)
+stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval
+               PRIVATE_DEPS stylecast_model_internal ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
 # The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log.
 # runtime/eigen_policy.cpp has Eigen route its float matrix products to BLAS (EIGEN_USE_BLAS):
 # Debian's OpenBLAS picks AVX2/AVX-512 kernels at run time, which a portable -O3 build of

@@ -21,7 +21,8 @@ stylecast_unit_tests(bvh stylecast_motion)
 stylecast_unit_tests(kinematics stylecast_motion)
 stylecast_unit_tests(data stylecast_data)
 stylecast_unit_tests(eval stylecast_eval)
-stylecast_unit_tests(model stylecast_model stylecast_train)
+stylecast_unit_tests(model stylecast_model stylecast_train)  # the model tests train small models
+stylecast_unit_tests(train stylecast_train)
 target_link_libraries(test_model PRIVATE nlohmann_json::nlohmann_json)  # edits model.json in a test
 stylecast_unit_tests(tools stylecast_motion)
 if(TARGET test_tools)

@@ -35,7 +35,7 @@
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/render/stick_figure.hpp"
-#include "stylecast/train/style_classifier.hpp"
+#include "stylecast/model/style_classifier.hpp"
 
 namespace stylecast::tools {
 namespace {
@@ -172,7 +172,7 @@ json naturalness_json(const Naturalness& n, const Naturalness& real) {
           {"joint_accel_ratio_to_real", real.accel_mm > 0 ? n.accel_mm / real.accel_mm : 0.0}};
 }
 
-json confusion_json(const train::ConfusionMatrix& cm) {
+json confusion_json(const model::ConfusionMatrix& cm) {
   json rows = json::array();
   for (Eigen::Index r = 0; r < cm.counts.rows(); ++r) {
     std::vector<int> row(cm.counts.cols());
@@ -182,7 +182,7 @@ json confusion_json(const train::ConfusionMatrix& cm) {
   return {{"labels", cm.labels}, {"rows_true_cols_predicted", rows}, {"accuracy", cm.accuracy()}, {"mean_recall", cm.mean_recall()}};
 }
 
-void print_confusion(const std::string& title, const train::ConfusionMatrix& cm) {
+void print_confusion(const std::string& title, const model::ConfusionMatrix& cm) {
   std::printf("%s (rows: true/demonstrated style, columns: classifier)\n%12s", title.c_str(), "");
   for (const auto& l : cm.labels) std::printf(" %9.9s", l.c_str());
   std::printf("   recall\n");
@@ -306,7 +306,7 @@ std::vector<Trial> make_trials(TestTakes& tt, const std::vector<std::string>& de
 }
 
 struct GenerationScore {
-  train::ConfusionMatrix cm;
+  model::ConfusionMatrix cm;
   Naturalness natural;
   int nearer_demo = 0, trials = 0;  // style statistic nearer the demo's than the initial clip's
   int judge_correct = 0;            // the position-statistic judge names the demonstrated style
@@ -421,7 +421,7 @@ class StyleJudge {
 };
 
 template <typename Generate>
-GenerationScore score_generation(const std::vector<Trial>& trials, const train::StyleClassifier& cls,
+GenerationScore score_generation(const std::vector<Trial>& trials, const model::StyleClassifier& cls,
                                  const NaturalnessMeter& meter, const kinematics::Skeleton& skel, const StyleJudge& judge,
                                  const std::vector<std::string>& styles, const GenerationScore* baseline,
                                  Generate&& generate) {
@@ -477,7 +477,7 @@ void print_generation(const std::string& name, const GenerationScore& g, const N
 }
 
 void run_style_eval(const StyleEvalOptions& opt) {
-  const auto cls = train::StyleClassifier::load(opt.classifier_dir);
+  const auto cls = model::StyleClassifier::load(opt.classifier_dir);
   const auto model = model::MotionModel::load(opt.model_dir);
   std::optional<model::MotionModel> lambda0, unseen;
   if (!opt.lambda0_dir.empty()) lambda0.emplace(model::MotionModel::load(opt.lambda0_dir));
@@ -512,7 +512,7 @@ void run_style_eval(const StyleEvalOptions& opt) {
               {"seed", opt.seed}};
 
   // Ceiling: the classifier on real test clips of the generation's length.
-  const auto ceiling = train::evaluate_classifier(cls, tt.all, "style", cls.clip_frames() / 2);
+  const auto ceiling = model::evaluate_classifier(cls, tt.all, "style", cls.clip_frames() / 2);
   print_confusion("style classifier on real test clips of " + std::to_string(cls.clip_frames()) + " frames (the ceiling)", ceiling);
   report["classifier_ceiling"] = confusion_json(ceiling);
 

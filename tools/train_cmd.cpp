@@ -4,7 +4,7 @@
 
 #include "commands.hpp"
 #include "stylecast/common/cli.hpp"
-#include "stylecast/train/style_classifier.hpp"
+#include "stylecast/train/classifier_training.hpp"
 #include "stylecast/train/trainer.hpp"
 
 namespace stylecast::tools {

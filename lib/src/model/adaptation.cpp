@@ -8,7 +8,7 @@
 #include <chrono>
 #include <stdexcept>
 
-#include "model_impl.hpp"
+#include "internal/model_impl.hpp"
 
 namespace stylecast::model {
 

@@ -9,9 +9,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "model_impl.hpp"
+#include "internal/model_files.hpp"
+#include "internal/model_impl.hpp"
 #include "model_json.hpp"
-#include "weights_archive.hpp"
 #include "stylecast/common/error.hpp"
 
 namespace stylecast::model {
@@ -19,12 +19,6 @@ namespace {
 
 using json = nlohmann::json;
 namespace F = torch::nn::functional;
-
-constexpr int kFormatVersion = 1;
-// Bounds of model.json's sizes (json_config, skeleton_from_json).
-constexpr int kMaxUnits = 2048;     // hidden, behavior_hidden, latent
-constexpr int kMaxFrames = 100000;  // history, window, horizon, demo lengths
-constexpr int kMaxJoints = 10000;
 
 torch::Tensor to_tensor(const Eigen::VectorXf& v) {
   return torch::from_blob(const_cast<float*>(v.data()), {static_cast<long>(v.size())}, torch::kFloat32).clone();
@@ -46,42 +40,6 @@ void write_displacements(const torch::Tensor& gen, const torch::Tensor& last, co
   auto a = delta.accessor<float, 2>();
   for (Eigen::Index f = 0; f < out.rows(); ++f)
     for (std::size_t i = 0; i < dims.size(); ++i) out(f, dims[i]) += a[f][i];
-}
-
-void validate_info(const ModelInfo& info) {
-  info.skeleton.validate();
-  const auto& n = info.normalisation;
-  const int P = info.model_dim();
-  const auto D = static_cast<Eigen::Index>(n.dims.size());
-  if (D == 0) throw std::invalid_argument("model: no modelled dimensions");
-  if (n.mean.size() != D || n.std.size() != D || n.velocity_std.size() != D)
-    throw std::invalid_argument("model: normalisation sizes differ from the number of modelled dims");
-  for (Eigen::Index i = 0; i < D; ++i) {
-    if (n.dims[i] < 0 || n.dims[i] >= P || (i > 0 && n.dims[i] <= n.dims[i - 1]))
-      throw std::invalid_argument("model: modelled dims must be ascending indices below " + std::to_string(P));
-    if (!(n.std[i] > 0) || !(n.velocity_std[i] > 0) || !std::isfinite(n.mean[i]))
-      throw std::invalid_argument("model: normalisation std must be positive and finite");
-  }
-  const auto& c = info.config;
-  if (c.hidden < 1 || c.behavior_hidden < 1 || c.latent < 1 || c.history < 2 || c.window < 1 || c.horizon < 1 ||
-      c.demo_length < 2 || c.demo_min < 2)
-    throw std::invalid_argument("model: configuration sizes must be positive (history, demo_length >= 2)");
-  if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
-  if (c.local_motion != c.canonicalise)
-    throw std::invalid_argument(c.canonicalise ? "model: canonicalise without local_motion is the first locomotion models' "
-                                                 "representation (re-encoding every window), no longer read: retrain"
-                                               : "model: local_motion needs canonicalise");
-  if (!n.rotation_references.empty() && static_cast<int>(n.rotation_references.size()) != info.skeleton.joint_count())
-    throw std::invalid_argument("model: one rotation reference per joint");
-  for (const auto& r : n.rotation_references)
-    if (!r.allFinite()) throw std::invalid_argument("model: rotation references must be finite");
-  if (c.local_motion) {
-    const auto t = kinematics::trajectory_dims(info.skeleton);
-    for (int k : {t.forward, t.side, t.heading})
-      if (std::find(n.dims.begin(), n.dims.end(), k) == n.dims.end())
-        throw std::invalid_argument("model: local motion needs the trajectory dims modelled (dim " +
-                                    std::to_string(k) + " is not)");
-  }
 }
 
 int modelled_index(const std::vector<int>& dims, int k) {
@@ -425,191 +383,21 @@ PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorX
 }
 
 // ---------------------------------------------------------------------------------------
-// Model directory
-
-namespace {
-
-json vec_json(const Eigen::VectorXf& v) { return std::vector<float>(v.data(), v.data() + v.size()); }
-
-Eigen::VectorXf json_vec(const json& j) {
-  const auto v = j.get<std::vector<float>>();
-  return Eigen::Map<const Eigen::VectorXf>(v.data(), static_cast<Eigen::Index>(v.size()));
-}
-
-json config_json(const ModelConfig& c) {
-  return {{"hidden", c.hidden},           {"behavior_hidden", c.behavior_hidden},
-          {"latent", c.latent},           {"history", c.history},
-          {"window", c.window},           {"horizon", c.horizon},
-          {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
-          {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
-          {"local_motion", c.local_motion}};
-}
-
-ModelConfig json_config(const json& j) {
-  ModelConfig c;
-  // Upper bounds far above any model we train, so that a corrupt file cannot make the loader
-  // allocate networks of terabytes before weights.pt is even read (found by fuzz_model_dir).
-  c.hidden = json_int(j.at("hidden"), "hidden", 1, kMaxUnits);
-  c.behavior_hidden = json_int(j.at("behavior_hidden"), "behavior_hidden", 1, kMaxUnits);
-  c.latent = json_int(j.at("latent"), "latent", 1, kMaxUnits);
-  c.history = json_int(j.at("history"), "history", 2, kMaxFrames);
-  c.window = json_int(j.at("window"), "window", 1, kMaxFrames);
-  c.horizon = json_int(j.at("horizon"), "horizon", 1, kMaxFrames);
-  c.demo_length = json_int(j.at("demo_length"), "demo_length", 2, kMaxFrames);
-  c.demo_min = json_int(j.at("demo_min"), "demo_min", 2, kMaxFrames);
-  c.canonicalise = j.at("canonicalise").get<bool>();
-  c.drop_global = j.at("drop_global").get<bool>();
-  c.local_motion = j.value("local_motion", false);  // absent in the first models
-  return c;
-}
-
-}  // namespace
-
-json skeleton_to_json(const kinematics::Skeleton& s) {
-  json joints = json::array();
-  for (int j = 0; j < s.joint_count(); ++j) {
-    json joint{{"name", s.joint_names[j]},
-               {"parent", s.parents[j]},
-               {"offset", {s.offsets[j].x(), s.offsets[j].y(), s.offsets[j].z()}},
-               {"rotation_order", kinematics::to_string(s.rotation_orders[j])}};
-    if (s.end_sites[j]) joint["end_site"] = {s.end_sites[j]->x(), s.end_sites[j]->y(), s.end_sites[j]->z()};
-    joints.push_back(joint);
-  }
-  return {{"joints", joints},
-          {"translation_joint", s.translation_joint},
-          {"up_axis", s.up_axis},
-          {"length_unit", s.length_unit},
-          {"stable_id", std::to_string(s.stable_id())}};
-}
-
-int json_int(const json& j, const std::string& what, int lo, int hi) {
-  const auto fail = [&] {
-    return std::invalid_argument(what + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                                 "], not " + j.dump());
-  };
-  if (!j.is_number_integer()) throw fail();
-  if (j.is_number_unsigned()) {
-    const auto v = j.get<std::uint64_t>();
-    if (v > static_cast<std::uint64_t>(std::max(hi, 0)) || static_cast<std::int64_t>(v) < lo) throw fail();
-    return static_cast<int>(v);
-  }
-  const auto v = j.get<std::int64_t>();
-  if (v < lo || v > hi) throw fail();
-  return static_cast<int>(v);
-}
-
-std::vector<int> json_ints(const json& j, const std::string& what, int lo, int hi) {
-  if (!j.is_array()) throw std::invalid_argument(what + " must be a list of integers");
-  std::vector<int> out;
-  out.reserve(j.size());
-  for (const auto& v : j) out.push_back(json_int(v, what, lo, hi));
-  return out;
-}
-
-kinematics::Skeleton skeleton_from_json(const json& j) {
-  kinematics::Skeleton s;
-  for (const auto& joint : j.at("joints")) {
-    s.joint_names.push_back(joint.at("name").get<std::string>());
-    s.parents.push_back(json_int(joint.at("parent"), "a joint's parent", -1, kMaxJoints));
-    const auto o = joint.at("offset").get<std::vector<double>>();
-    if (o.size() != 3) throw std::invalid_argument("offset of " + s.joint_names.back() + " needs 3 values");
-    s.offsets.emplace_back(o[0], o[1], o[2]);
-    const auto order = kinematics::parse_euler_order(joint.at("rotation_order").get<std::string>());
-    if (!order) throw std::invalid_argument("bad rotation order of " + s.joint_names.back());
-    s.rotation_orders.push_back(*order);
-    if (joint.contains("end_site")) {
-      const auto e = joint.at("end_site").get<std::vector<double>>();
-      if (e.size() != 3) throw std::invalid_argument("end site of " + s.joint_names.back() + " needs 3 values");
-      s.end_sites.emplace_back(Eigen::Vector3d(e[0], e[1], e[2]));
-    } else {
-      s.end_sites.emplace_back(std::nullopt);
-    }
-  }
-  s.translation_joint = json_int(j.at("translation_joint"), "translation_joint", 0, kMaxJoints);
-  s.up_axis = json_int(j.at("up_axis"), "up_axis", 0, 2);
-  s.length_unit = j.at("length_unit").get<std::string>();
-  s.validate();
-  return s;
-}
+// Model directory (model.json: model_json.cpp)
 
 void MotionModel::save(const std::filesystem::path& dir) const {
-  const auto& info = impl_->info;
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InputError(dir.string(), "cannot create the model directory: " + ec.message());
-  json j{{"format", "stylecast-motion-model"},
-         {"format_version", kFormatVersion},
-         {"frame_time_s", info.frame_time_s},
-         {"skeleton", skeleton_to_json(info.skeleton)},
-         {"config", config_json(info.config)},
-         {"parameters", parameter_count()},
-         {"normalisation",
-          {{"dims", info.normalisation.dims},
-           {"mean", vec_json(info.normalisation.mean)},
-           {"std", vec_json(info.normalisation.std)},
-           {"velocity_std", vec_json(info.normalisation.velocity_std)}}}};
-  if (!info.normalisation.rotation_references.empty()) {
-    json refs = json::array();
-    for (const auto& r : info.normalisation.rotation_references) refs.push_back({r.x(), r.y(), r.z()});
-    j["normalisation"]["rotation_references"] = refs;
-  }
-  try {
-    j["training"] = json::parse(info.training_json);
-  } catch (const json::exception&) {
-    j["training"] = info.training_json;
-  }
-  // Write to temporary names first so that an interrupted save never leaves a torn model.
-  const auto json_path = dir / "model.json", weights_path = dir / "weights.pt";
-  {
-    std::ofstream os(dir / "model.json.tmp");
-    os << j.dump(2) << "\n";
-    if (!os) throw InputError(json_path.string(), "cannot write");
-  }
-  try {
-    torch::serialize::OutputArchive archive;
-    for (const auto& [name, t] : impl_->named_parameters()) archive.write(name, t.detach());
-    archive.save_to((dir / "weights.pt.tmp").string());
-  } catch (const c10::Error& e) {
-    throw InputError(weights_path.string(), std::string("cannot write: ") + e.what_without_backtrace());
-  }
-  std::filesystem::rename(dir / "model.json.tmp", json_path, ec);
-  if (!ec) std::filesystem::rename(dir / "weights.pt.tmp", weights_path, ec);
-  if (ec) throw InputError(dir.string(), "cannot move the model files into place: " + ec.message());
+  write_network_directory(dir, "model.json", model_info_to_json(impl_->info, parameter_count()), impl_->named_parameters(),
+                          "model");
 }
 
 MotionModel MotionModel::load(const std::filesystem::path& dir) {
-  const auto json_path = dir / "model.json", weights_path = dir / "weights.pt";
+  const auto json_path = dir / "model.json";
   if (!std::filesystem::is_directory(dir)) throw InputError(dir.string(), "model directory not found");
   std::ifstream is(json_path);
   if (!is) throw InputError(json_path.string(), "cannot open (a model directory holds model.json and weights.pt)");
   ModelInfo info;
   try {
-    const json j = json::parse(is);
-    if (j.value("format", "") != "stylecast-motion-model")
-      throw std::invalid_argument("not a stylecast model (\"format\" is not \"stylecast-motion-model\")");
-    info.format_version = json_int(j.at("format_version"), "format_version", 0, std::numeric_limits<int>::max());
-    if (info.format_version != kFormatVersion)
-      throw std::invalid_argument("format version " + std::to_string(info.format_version) + ", this build reads " +
-                                  std::to_string(kFormatVersion));
-    info.frame_time_s = j.at("frame_time_s").get<double>();
-    info.skeleton = skeleton_from_json(j.at("skeleton"));
-    if (j.at("skeleton").contains("stable_id") &&
-        j.at("skeleton").at("stable_id").get<std::string>() != std::to_string(info.skeleton.stable_id()))
-      throw std::invalid_argument("skeleton stable_id does not match its joints (edited or corrupt)");
-    info.config = json_config(j.at("config"));
-    const auto& n = j.at("normalisation");
-    info.normalisation.dims = json_ints(n.at("dims"), "normalisation.dims", 0, std::numeric_limits<int>::max());
-    info.normalisation.mean = json_vec(n.at("mean"));
-    info.normalisation.std = json_vec(n.at("std"));
-    info.normalisation.velocity_std = json_vec(n.at("velocity_std"));
-    if (n.contains("rotation_references"))
-      for (const auto& r : n.at("rotation_references")) {
-        const auto v = r.get<std::vector<double>>();
-        if (v.size() != 3) throw std::invalid_argument("a rotation reference needs 3 values");
-        info.normalisation.rotation_references.emplace_back(v[0], v[1], v[2]);
-      }
-    info.training_json = j.contains("training") ? j.at("training").dump() : "{}";
-    validate_info(info);
+    info = model_info_from_json(json::parse(is));
   } catch (const json::exception& e) {
     throw InputError(json_path.string(), std::string("corrupt model metadata: ") + e.what());
   } catch (const std::invalid_argument& e) {
@@ -617,31 +405,7 @@ MotionModel MotionModel::load(const std::filesystem::path& dir) {
   }
   auto impl = std::make_unique<Impl>(std::move(info), 1);
   impl->source = dir;
-  if (!std::filesystem::exists(weights_path)) throw InputError(weights_path.string(), "weights file not found");
-  check_weights_archive(weights_path);
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(weights_path.string());
-    torch::NoGradGuard no_grad;
-    for (auto& [name, t] : impl->named_parameters()) {
-      torch::Tensor v;
-      if (!archive.try_read(name, v)) throw InputError(weights_path.string(), "missing parameter " + name);
-      if (v.sizes() != t.sizes()) {
-        std::ostringstream os;
-        os << "parameter " << name << " has shape " << v.sizes() << ", model.json implies " << t.sizes();
-        throw InputError(weights_path.string(), os.str());
-      }
-      t.copy_(v);
-    }
-  } catch (const InputError&) {
-    throw;
-  } catch (const c10::Error& e) {
-    throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what_without_backtrace());
-  } catch (const std::exception& e) {
-    // libtorch's archive reader also throws plain standard exceptions on some corrupt files
-    // (std::out_of_range from a map lookup, found by fuzz_model_weights).
-    throw InputError(weights_path.string(), std::string("corrupt weights: ") + e.what());
-  }
+  read_weights(dir / "weights.pt", impl->named_parameters(), "model.json");
   return MotionModel(std::move(impl));
 }
 

@@ -1,6 +1,6 @@
 #include "stylecast/model/parameters.hpp"
 
-#include "model_impl.hpp"
+#include "internal/model_impl.hpp"
 
 namespace stylecast::model {
 

@@ -13,7 +13,7 @@
 #include <random>
 #include <sstream>
 
-#include "../model/model_impl.hpp"
+#include "model_impl.hpp"  // stylecast_model_internal
 #include "stylecast/common/error.hpp"
 #include "stylecast/train/trainer.hpp"
 

@@ -14,6 +14,7 @@
 #include "stylecast/common/error.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/train/trainer.hpp"
+#include "synthetic_training.hpp"
 #include "test_support.hpp"
 
 namespace stylecast::model {
@@ -22,120 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using kinematics::PoseSequence;
 
-/// A 4-joint chain, Y up, the root carrying the translation.
-kinematics::Skeleton chain_skeleton(double bone = 10.0) {
-  kinematics::Skeleton s;
-  s.joint_names = {"root", "a", "b", "c"};
-  s.parents = {-1, 0, 1, 2};
-  s.offsets = {Eigen::Vector3d::Zero(), {0, bone, 0}, {0, bone, 0}, {0, bone, 0}};
-  s.end_sites.assign(4, std::nullopt);
-  s.rotation_orders.assign(4, kinematics::EulerOrder::ZXY);
-  s.translation_joint = 0;
-  s.up_axis = 1;
-  return s;
-}
-
-/// A "take": joints swinging with a take-specific frequency and amplitude (its style), the
-/// root walking forward with a slow turn.
-PoseSequence synthetic_take(int frames, double freq, double amp, double phase) {
-  PoseSequence p = PoseSequence::Zero(frames, kinematics::pose_dim(4));
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / 25.0;
-    const double heading = 0.2 * t;
-    p(f, 0) = 30.0 * t * std::sin(heading);
-    p(f, 1) = 90.0 + 2.0 * std::sin(2 * M_PI * freq * t + phase);
-    p(f, 2) = 30.0 * t * std::cos(heading);
-    p(f, 4) = heading;  // root yaw about Y
-    for (int j = 1; j < 4; ++j) {
-      p(f, 3 + 3 * j) = amp * std::sin(2 * M_PI * freq * t + phase + j);
-      p(f, 5 + 3 * j) = 0.5 * amp * std::cos(2 * M_PI * freq * t + phase - j);
-    }
-  }
-  return p;
-}
-
-ModelInfo small_info(bool canonicalise) {
-  ModelInfo info;
-  info.skeleton = chain_skeleton();
-  info.frame_time_s = 1.0 / 25.0;
-  info.config.hidden = 16;
-  info.config.behavior_hidden = 8;
-  info.config.latent = 4;
-  info.config.history = 10;
-  info.config.window = 4;
-  info.config.horizon = 8;
-  info.config.demo_length = 12;
-  info.config.demo_min = 6;
-  info.config.canonicalise = canonicalise;
-  info.config.local_motion = canonicalise;
-  const int P = info.model_dim();
-  for (int i = 0; i < P; ++i) info.normalisation.dims.push_back(i);
-  info.normalisation.mean = Eigen::VectorXf::Zero(P);
-  info.normalisation.std = Eigen::VectorXf::Constant(P, 0.5f);
-  info.normalisation.velocity_std = Eigen::VectorXf::Constant(P, 0.05f);
-  return info;
-}
-
-train::TrainingData synthetic_data() {
-  train::TrainingData d;
-  d.skeleton = chain_skeleton();
-  d.frame_time_s = 1.0 / 25.0;
-  const double freqs[] = {0.5, 0.8, 1.2, 1.6};
-  const double amps[] = {0.6, 0.3, 0.5, 0.2};
-  for (int i = 0; i < 4; ++i) {
-    d.train.push_back({"take" + std::to_string(i), synthetic_take(120, freqs[i], amps[i], 0.3 * i)});
-    d.validation.push_back({"val" + std::to_string(i), synthetic_take(60, freqs[i], amps[i], 1.0 + i)});
-  }
-  d.summary = "synthetic";
-  return d;
-}
-
-train::TrainerConfig tiny_config(const fs::path& dir, int steps, double lambda_info) {
-  train::TrainerConfig c;
-  c.data.kind = "h36m";
-  c.model = small_info(false).config;
-  c.train.steps = steps;
-  c.train.batch = 8;
-  c.train.lr = 3e-3;
-  c.train.lr_decay = "none";
-  c.train.lambda_info = lambda_info;
-  c.train.validate_every = 10;
-  c.train.validation_samples = 16;
-  c.train.log_every = 5;
-  c.train.checkpoint_every = 20;
-  c.train.threads = 1;
-  c.train.checkpoint_dir = dir / "checkpoint";
-  c.source = "synthetic.yaml";
-  return c;
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("stylecast_model_test_" + std::to_string(::getpid())) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-/// Columns of train_log.csv rows with a value in `column`.
-std::vector<double> csv_column(const fs::path& csv, const std::string& column) {
-  std::ifstream is(csv);
-  std::string line;
-  std::getline(is, line);
-  std::vector<std::string> header;
-  {
-    std::stringstream ss(line);
-    for (std::string cell; std::getline(ss, cell, ',');) header.push_back(cell);
-  }
-  const auto idx = std::find(header.begin(), header.end(), column) - header.begin();
-  std::vector<double> out;
-  while (std::getline(is, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    for (long i = 0; std::getline(ss, cell, ','); ++i)
-      if (i == idx && !cell.empty()) out.push_back(std::stod(cell));
-  }
-  return out;
-}
+using namespace test;  // synthetic_training.hpp
 
 TEST(MotionModel, ShapesOfPredictGenerateAndBehavior) {
   MotionModel sut(small_info(false));
@@ -351,67 +239,6 @@ TEST_F(TrainedModel, IncrementalStateMatchesBatchRollout) {
   EXPECT_EQ(copy.recent_frames().rows(), 10);
 }
 
-TEST(Trainer, SameSeedSameModelAndResumeContinues) {
-  const auto data = synthetic_data();
-  const fs::path d1 = fresh_dir("seed1"), d2 = fresh_dir("seed2"), d3 = fresh_dir("resume");
-  train::train(tiny_config(d1, 20, 0.5), data, d1 / "model");
-  train::train(tiny_config(d2, 20, 0.5), data, d2 / "model");
-  const PoseSequence history = data.validation[0].poses.topRows(20);
-  const auto m1 = MotionModel::load(d1 / "checkpoint" / "model");
-  const auto m2 = MotionModel::load(d2 / "checkpoint" / "model");
-  EXPECT_EIGEN_NEAR(m1.predict(history, 8), m2.predict(history, 8), 0.0);
-
-  // 10 steps, then resume to 20: the same final weights as 20 in one go.
-  train::train(tiny_config(d3, 10, 0.5), data, d3 / "model");
-  train::TrainOptions resume;
-  resume.resume = true;
-  const auto r = train::train(tiny_config(d3, 20, 0.5), data, d3 / "model", resume);
-  EXPECT_EQ(r.steps_done, 20);
-  EXPECT_EQ(r.steps_this_run, 10);
-  const auto m3 = MotionModel::load(d3 / "checkpoint" / "model");
-  EXPECT_EIGEN_NEAR(m3.predict(history, 8), m1.predict(history, 8), 1e-6);
-}
-
-TEST(Trainer, LambdaZeroIsAValidAblation) {
-  const fs::path dir = fresh_dir("lambda0");
-  const auto r = train::train(tiny_config(dir, 10, 0.0), synthetic_data(), dir / "model");
-  EXPECT_EQ(r.steps_done, 10);
-  for (double v : csv_column(dir / "model" / "train_log.csv", "l_info")) EXPECT_EQ(v, 0.0);
-}
-
-TEST(Trainer, ContrastiveInfoLossDecreases) {
-  const fs::path dir = fresh_dir("contrastive");
-  auto cfg = tiny_config(dir, 40, 0.5);
-  cfg.train.info_loss = "contrastive";
-  const auto r = train::train(cfg, synthetic_data(), dir / "model");
-  EXPECT_EQ(r.steps_done, 40);
-  const auto info = csv_column(dir / "model" / "train_log.csv", "l_info");
-  ASSERT_GE(info.size(), 4u);
-  EXPECT_GT(info.front(), 0.0);
-  EXPECT_LT(info.back(), info.front());
-}
-
-TEST(Trainer, FrameL2BehaviourCloningIsTheMeanFrameNormAndDecreases) {
-  const fs::path dir = fresh_dir("frame_l2");
-  auto cfg = tiny_config(dir, 40, 0.0);
-  cfg.train.bc_loss = "frame_l2";
-  const auto r = train::train(cfg, synthetic_data(), dir / "model");
-  EXPECT_EQ(r.steps_done, 40);
-  const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
-  ASSERT_GE(bc.size(), 4u);
-  EXPECT_LT(bc.back(), bc.front());
-  std::ifstream model_json(dir / "model" / "model.json");
-  const std::string json((std::istreambuf_iterator<char>(model_json)), std::istreambuf_iterator<char>());
-  EXPECT_NE(json.find("frame_l2"), std::string::npos);  // the model says how it was trained
-  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  bc_loss: l3\n";
-  try {
-    train::load_config(dir / "bad.yaml");
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(e.message().find("bc_loss must be std_l1 or frame_l2"), std::string::npos) << e.what();
-  }
-}
-
 TEST(MotionModel, CanonicalisingModelIsInvariantToWorldPlacement) {
   // A canonicalising model predicts in the frame of the last observed pose: moving and turning
   // the input in the world moves and turns the prediction the same way.
@@ -515,24 +342,6 @@ TEST(MotionModel, UntrainedLocalMotionModelIsZeroVelocity) {
   ModelInfo old = small_info(true);
   old.config.local_motion = false;
   EXPECT_THROW(MotionModel{old}, std::invalid_argument);
-}
-
-TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
-  for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "test-tiny.yaml"}) {
-    const auto c = train::load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
-    EXPECT_GT(c.train.steps, 0) << name;
-  }
-  const fs::path dir = fresh_dir("config");
-  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  stepz: 3\n";
-  try {
-    train::load_config(dir / "bad.yaml");
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_EQ(e.source(), (dir / "bad.yaml").string());
-    EXPECT_EQ(e.line(), 5u);
-    EXPECT_NE(e.message().find("train.stepz"), std::string::npos) << e.what();
-  }
 }
 
 }  // namespace

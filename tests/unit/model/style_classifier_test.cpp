@@ -1,4 +1,4 @@
-// The style classifier of `stylecast eval style` (train/style_classifier.hpp): it must name
+// The style classifier of `stylecast eval style` (model/style_classifier.hpp): it must name
 // real styles, and it must not be able to read them off where a clip is or which way it
 // faces (PROTOCOLS.md §2), nor off the actor's hip height.
 #include <gtest/gtest.h>
@@ -10,10 +10,10 @@
 
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/takes.hpp"
-#include "stylecast/train/style_classifier.hpp"
+#include "stylecast/model/style_classifier.hpp"
 #include "test_support.hpp"
 
-namespace stylecast::train {
+namespace stylecast::model {
 namespace {
 
 namespace fs = std::filesystem;
@@ -92,4 +92,4 @@ TEST(ConfusionMatrix, AccuracyAndMeanRecall) {
 }
 
 }  // namespace
-}  // namespace stylecast::train
+}  // namespace stylecast::model

@@ -220,7 +220,7 @@ class MotionModel {
   /// Parameter count and on-disk-size estimate (float32), for reports.
   long parameter_count() const;
 
-  struct Impl;  // lib/src/model/model_impl.hpp (torch), used by the trainer
+  struct Impl;  // lib/src/model/internal/model_impl.hpp (torch), used by the trainer
   Impl& impl();
   const Impl& impl() const;
 

@@ -9,12 +9,11 @@
 // faces (PROTOCOLS §2's canonicalisation), and it sees the same kind of input however a clip
 // was produced. Network: three dilated temporal convolutions, mean over time, linear.
 //
-// Torch-free header (pimpl), like model/motion_model.hpp. A classifier directory holds
+// Torch-free header (pimpl), like model/motion_model.hpp; trained by train/classifier_training.hpp. A classifier directory holds
 // classifier.json (labels, skeleton, normalisation, training summary) and weights.pt.
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
-#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -23,25 +22,7 @@
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/kinematics/skeleton.hpp"
 
-namespace stylecast::train {
-
-struct ClassifierConfig {
-  std::filesystem::path data_dir;  ///< a directory of labelled BVH takes (../shared/data/bandai2)
-  std::string pattern = "dataset-2_{content}_{style}_{take}.bvh";
-  std::string label = "style";  ///< the file-name field it learns to name
-  double test_fraction = 0.2;   ///< the take-level split of the generator (data::split_takes)
-  double val_fraction = 0.1;    ///< of the training takes, as the generator's trainer picks them
-  int clip_frames = 60;         ///< 2 s at 30 fps: the length of a styled generation
-  int channels = 64;
-  int steps = 3000;
-  int batch = 64;
-  double lr = 2e-3;
-  std::uint64_t seed = 1;
-  int threads = 1;
-  int validate_every = 250;
-  int log_every = 50;
-  double max_minutes = 0;  ///< 0: no limit
-};
+namespace stylecast::model {
 
 /// Rows: true label, columns: predicted label; counts.
 struct ConfusionMatrix {
@@ -77,23 +58,19 @@ class StyleClassifier {
   /// The network's input for a clip: frames x features (exposed for the canonicalisation test).
   Eigen::MatrixXf features(const kinematics::PoseSequence& clip) const;
 
+  /// The network and its normalisation: lib/src/model/internal/style_classifier_impl.hpp
+  /// (torch), for the classifier's trainer (train/classifier_training.hpp).
   struct Impl;
+  explicit StyleClassifier(std::unique_ptr<Impl> impl);
+  Impl& impl();
 
  private:
-  explicit StyleClassifier(std::unique_ptr<Impl> impl);
-  friend StyleClassifier train_classifier(const ClassifierConfig&, const std::filesystem::path&, std::ostream*);
   std::unique_ptr<Impl> impl_;
 };
-
-/// Trains on clip_frames-long clips of the training split's takes (validation takes by the
-/// trainer's rule), keeps the best by validation accuracy, writes it (and train_log.csv) to
-/// `out_dir`, and reports the test split's accuracy and confusion matrix to `progress`.
-StyleClassifier train_classifier(const ClassifierConfig& config, const std::filesystem::path& out_dir,
-                                 std::ostream* progress = nullptr);
 
 /// Confusion matrix of the classifier over the clips (clip_frames long, `stride` apart) of
 /// every take in `takes`, the true label being the take's label `label`.
 ConfusionMatrix evaluate_classifier(const StyleClassifier& classifier, const std::vector<data::Take>& takes,
                                     const std::string& label, int stride);
 
-}  // namespace stylecast::train
+}  // namespace stylecast::model

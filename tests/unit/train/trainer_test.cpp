@@ -1,0 +1,101 @@
+// The trainer (train/trainer.hpp): deterministic for a seed, resumable, its loss variants, its
+// configuration files.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include "stylecast/common/error.hpp"
+#include "stylecast/model/motion_model.hpp"
+#include "stylecast/train/trainer.hpp"
+#include "synthetic_training.hpp"
+#include "test_support.hpp"
+
+namespace stylecast::train {
+namespace {
+
+using model::MotionModel;
+using namespace test;
+
+TEST(Trainer, SameSeedSameModelAndResumeContinues) {
+  const auto data = synthetic_data();
+  const fs::path d1 = fresh_dir("seed1"), d2 = fresh_dir("seed2"), d3 = fresh_dir("resume");
+  train(tiny_config(d1, 20, 0.5), data, d1 / "model");
+  train(tiny_config(d2, 20, 0.5), data, d2 / "model");
+  const PoseSequence history = data.validation[0].poses.topRows(20);
+  const auto m1 = MotionModel::load(d1 / "checkpoint" / "model");
+  const auto m2 = MotionModel::load(d2 / "checkpoint" / "model");
+  EXPECT_EIGEN_NEAR(m1.predict(history, 8), m2.predict(history, 8), 0.0);
+
+  // 10 steps, then resume to 20: the same final weights as 20 in one go.
+  train(tiny_config(d3, 10, 0.5), data, d3 / "model");
+  TrainOptions resume;
+  resume.resume = true;
+  const auto r = train(tiny_config(d3, 20, 0.5), data, d3 / "model", resume);
+  EXPECT_EQ(r.steps_done, 20);
+  EXPECT_EQ(r.steps_this_run, 10);
+  const auto m3 = MotionModel::load(d3 / "checkpoint" / "model");
+  EXPECT_EIGEN_NEAR(m3.predict(history, 8), m1.predict(history, 8), 1e-6);
+}
+
+TEST(Trainer, LambdaZeroIsAValidAblation) {
+  const fs::path dir = fresh_dir("lambda0");
+  const auto r = train(tiny_config(dir, 10, 0.0), synthetic_data(), dir / "model");
+  EXPECT_EQ(r.steps_done, 10);
+  for (double v : csv_column(dir / "model" / "train_log.csv", "l_info")) EXPECT_EQ(v, 0.0);
+}
+
+TEST(Trainer, ContrastiveInfoLossDecreases) {
+  const fs::path dir = fresh_dir("contrastive");
+  auto cfg = tiny_config(dir, 40, 0.5);
+  cfg.train.info_loss = "contrastive";
+  const auto r = train(cfg, synthetic_data(), dir / "model");
+  EXPECT_EQ(r.steps_done, 40);
+  const auto info = csv_column(dir / "model" / "train_log.csv", "l_info");
+  ASSERT_GE(info.size(), 4u);
+  EXPECT_GT(info.front(), 0.0);
+  EXPECT_LT(info.back(), info.front());
+}
+
+TEST(Trainer, FrameL2BehaviourCloningIsTheMeanFrameNormAndDecreases) {
+  const fs::path dir = fresh_dir("frame_l2");
+  auto cfg = tiny_config(dir, 40, 0.0);
+  cfg.train.bc_loss = "frame_l2";
+  const auto r = train(cfg, synthetic_data(), dir / "model");
+  EXPECT_EQ(r.steps_done, 40);
+  const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
+  ASSERT_GE(bc.size(), 4u);
+  EXPECT_LT(bc.back(), bc.front());
+  std::ifstream model_json(dir / "model" / "model.json");
+  const std::string json((std::istreambuf_iterator<char>(model_json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("frame_l2"), std::string::npos);  // the model says how it was trained
+  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  bc_loss: l3\n";
+  try {
+    load_config(dir / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("bc_loss must be std_l1 or frame_l2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
+  for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
+                           "bandai-locomotion-unseen.yaml", "test-tiny.yaml"}) {
+    const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
+    EXPECT_GT(c.train.steps, 0) << name;
+  }
+  const fs::path dir = fresh_dir("config");
+  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  stepz: 3\n";
+  try {
+    load_config(dir / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), (dir / "bad.yaml").string());
+    EXPECT_EQ(e.line(), 5u);
+    EXPECT_NE(e.message().find("train.stepz"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace stylecast::train
