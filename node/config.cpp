@@ -243,49 +243,41 @@ ParsedArgs parse_args(int argc, char** argv) {
   app.add_option("--model", model, "Model directory (model.json, weights.pt); default models/bandai-locomotion")
       ->type_name("DIR");
   app.add_option("--name", name, "Node name: status/<name>, publisher id (default node)");
-  app.add_option("--window", window, "m: frames per published window (default: the model's window)")
-      ->check(stylecast::cli::number());
-  app.add_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)")
-      ->check(stylecast::cli::number());
-  app.add_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)")
-      ->check(stylecast::cli::number());
+  // Numbers: CLI11 checks that they are numbers; validate() checks their ranges, wherever they came from.
+  const auto number_option = [&app](const std::string& flag, auto& value, const std::string& help) {
+    app.add_option(flag, value, help)->check(stylecast::cli::number());
+  };
+  number_option("--window", window, "m: frames per published window (default: the model's window)");
+  number_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)");
+  number_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)");
   app.add_option("--subjects", subjects, "Serve only these subjects (default: every subject heard)")
       ->type_name("NAME ...");
   app.add_option("--style-library", style_library, "Directory of BVH demonstrations: presets by file stem")
       ->type_name("DIR");
-  app.add_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)")
-      ->check(stylecast::cli::number());
-  app.add_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
-                                             "history (default 5)")->check(stylecast::cli::number());
-  app.add_option("--status-period", status_period, "Seconds between status messages (default 1)")
-      ->check(stylecast::cli::number());
+  number_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)");
+  number_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
+                                            "history (default 5)");
+  number_option("--status-period", status_period, "Seconds between status messages (default 1)");
   app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)");
-  app.add_option("--threads", threads, "Inference threads (default 1)")->check(stylecast::cli::number());
-  app.add_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)")
-      ->check(stylecast::cli::number());
-  app.add_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)")
-      ->check(stylecast::cli::number());
-  app.add_option("--max-subjects", max_subjects,
-                 "Subjects tracked at once; messages naming one more are counted as subject_limit on the "
-                 "status and not kept, until a subject times out (default 1024)")
-      ->check(stylecast::cli::number());
-  app.add_option("--pub-hwm", pub_hwm,
-                 "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
-                 "the memory it costs (default 1000)")
-      ->check(stylecast::cli::number());
-  app.add_option("--adapt-steps", adapt_steps,
-                 "Adapt the decoder to each style demonstration with this many gradient steps, in a worker "
-                 "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
-                 "default " + std::to_string(d.adapt_steps) + ")")
-      ->check(stylecast::cli::number());
-  app.add_option("--adapt-max-seconds", adapt_max_seconds,
-                 "Time budget of one adaptation: it stops after the step that passes it, and the status "
-                 "says how many steps it took (0: no budget; default 2)")
-      ->check(stylecast::cli::number());
-  app.add_option("--max-adapted", max_adapted,
-                 "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
-                 "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")")
-      ->check(stylecast::cli::number());
+  number_option("--threads", threads, "Inference threads (default 1)");
+  number_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)");
+  number_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)");
+  number_option("--max-subjects", max_subjects,
+                "Subjects tracked at once; messages naming one more are counted as subject_limit on the "
+                "status and not kept, until a subject times out (default 1024)");
+  number_option("--pub-hwm", pub_hwm,
+                "Messages queued per subscriber of --pub before a slow or stalled one loses them; bounds "
+                "the memory it costs (default 1000)");
+  number_option("--adapt-steps", adapt_steps,
+                "Adapt the decoder to each style demonstration with this many gradient steps, in a worker "
+                "thread; the subject keeps its style until the adapted one is ready (0: b alone, at once; "
+                "default " + std::to_string(d.adapt_steps) + ")");
+  number_option("--adapt-max-seconds", adapt_max_seconds,
+                "Time budget of one adaptation: it stops after the step that passes it, and the status "
+                "says how many steps it took (0: no budget; default 2)");
+  number_option("--max-adapted", max_adapted,
+                "Subjects holding an adapted decoder at once (about 1.3 MB each); beyond, demonstrations "
+                "are served with b alone and counted (default " + std::to_string(d.max_adapted) + ")");
   app.add_option("--shard", shard,
                  "Serve only the subjects of shard I of N (FNV-1a of the subject id modulo N; N nodes with "
                  "0/N .. N-1/N behind one stylecast proxy serve every subject once; default 0/1: all)")

@@ -1,6 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# What every test binary is told: where the motion data, the built binaries and the sources are
+# (tests/support/test_support.hpp, integration_paths.hpp), and the shared support headers.
+function(stylecast_test_target target)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+  target_compile_definitions(${target} PRIVATE
+    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
+    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
+
 # One test binary per area: tests/unit/<area>/*.cpp -> build/bin/test_<area>.
 function(stylecast_unit_tests area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${area}/*.cpp)
@@ -9,12 +19,22 @@ function(stylecast_unit_tests area)
   endif()
   add_executable(test_${area} ${sources})
   target_link_libraries(test_${area} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
-  target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_${area} PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  stylecast_test_target(test_${area})
   gtest_discover_tests(test_${area} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit TIMEOUT 300)
+endfunction()
+
+# A multi-process test binary: tests/integration/<source> -> build/bin/<name>, its tests labelled
+# integration. LIBS: what it links; RUNS: the executables it starts (built before it); TIMEOUT:
+# seconds per test.
+function(stylecast_integration_test name source)
+  cmake_parse_arguments(A "" "TIMEOUT" "LIBS;RUNS" ${ARGN})
+  add_executable(${name} integration/${source})
+  target_link_libraries(${name} PRIVATE ${A_LIBS} GTest::gtest GTest::gtest_main)
+  stylecast_test_target(${name})
+  if(A_RUNS)
+    add_dependencies(${name} ${A_RUNS})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT ${A_TIMEOUT})
 endfunction()
 
 stylecast_unit_tests(bvh stylecast_motion)
@@ -57,32 +77,18 @@ set_tests_properties(transport_python_decode PROPERTIES SKIP_RETURN_CODE 77 LABE
 # that start build/bin/stylecast-sim and subscribe to it.
 if(TARGET stylecast_sim_core)
   stylecast_unit_tests(sim stylecast_sim_core)
-  add_executable(test_sim_integration integration/sim/sim_integration_test.cpp)
-  target_link_libraries(test_sim_integration PRIVATE stylecast_transport nlohmann_json::nlohmann_json
-                        GTest::gtest GTest::gtest_main)
-  target_include_directories(test_sim_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_sim_integration PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-  add_dependencies(test_sim_integration stylecast-sim)
-  gtest_discover_tests(test_sim_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+  stylecast_integration_test(test_sim_integration sim/sim_integration_test.cpp TIMEOUT 120
+    LIBS stylecast_transport nlohmann_json::nlohmann_json RUNS stylecast-sim)
 endif()
 
 # stylecast topic list|echo|hz: runs build/bin/stylecast against a publisher in the test
 # (and, when it is built, against build/bin/stylecast-sim replaying a take).
-add_executable(test_topic_tools integration/topic/topic_tools_test.cpp)
-target_link_libraries(test_topic_tools PRIVATE stylecast_transport nlohmann_json::nlohmann_json
-                      GTest::gtest GTest::gtest_main)
-target_include_directories(test_topic_tools PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_compile_definitions(test_topic_tools PRIVATE
-  STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-  STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(test_topic_tools stylecast)
+stylecast_integration_test(test_topic_tools topic/topic_tools_test.cpp TIMEOUT 120
+  LIBS stylecast_transport nlohmann_json::nlohmann_json RUNS stylecast)
 if(TARGET stylecast-sim)
   target_compile_definitions(test_topic_tools PRIVATE STYLECAST_HAVE_SIM)
   add_dependencies(test_topic_tools stylecast-sim)
 endif()
-gtest_discover_tests(test_topic_tools DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
 
 # Outside judge: Blender's BVH importer reads what we write; its pose bones match our FK.
 add_test(NAME blender_bvh_import
@@ -92,29 +98,16 @@ set_tests_properties(blender_bvh_import PROPERTIES SKIP_RETURN_CODE 77 LABELS in
 
 # stylecast-node: multi-process tests with build/bin/stylecast-sim feeding the node.
 if(TARGET stylecast-node AND TARGET stylecast-sim)
-  add_executable(test_node_integration integration/node/node_integration_test.cpp)
-  target_link_libraries(test_node_integration PRIVATE stylecast_transport stylecast_motion
-                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
-  target_include_directories(test_node_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_node_integration PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(test_node_integration stylecast stylecast-node stylecast-sim)  # stylecast: proxy
-  gtest_discover_tests(test_node_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+  stylecast_integration_test(test_node_integration node/node_integration_test.cpp TIMEOUT 120
+    LIBS stylecast_transport stylecast_motion nlohmann_json::nlohmann_json
+    RUNS stylecast stylecast-node stylecast-sim)  # stylecast: proxy
 endif()
 
 # stylecast launch: small launch files of sh/sleep processes (exit codes, signals, nothing left
 # behind), and the Python example against a live simulator + node started by a launch file.
-add_executable(test_launch_integration integration/launch/launch_integration_test.cpp)
-target_link_libraries(test_launch_integration PRIVATE nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
-target_include_directories(test_launch_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_compile_definitions(test_launch_integration PRIVATE
-  STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-  STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-  STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-add_dependencies(test_launch_integration stylecast)  # the demo tests also use stylecast-sim and -node when built
-gtest_discover_tests(test_launch_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+# (The demo tests also use stylecast-sim and -node when they are built.)
+stylecast_integration_test(test_launch_integration launch/launch_integration_test.cpp TIMEOUT 120
+  LIBS nlohmann_json::nlohmann_json RUNS stylecast)
 
 add_test(NAME example_python_subscribe
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/launch/python_example_check.sh
@@ -124,57 +117,30 @@ set_tests_properties(example_python_subscribe PROPERTIES SKIP_RETURN_CODE 77 LAB
 # Replays of held-out recordings through stylecast-sim and stylecast-node: live scores against
 # zero-velocity, the node against the offline model, a style switch, restarts of either process.
 if(TARGET stylecast-node AND TARGET stylecast-sim)
-  add_executable(test_replay_integration integration/replay/replay_integration_test.cpp)
-  target_link_libraries(test_replay_integration PRIVATE stylecast_transport stylecast_eval stylecast_data
-                        stylecast_model GTest::gtest GTest::gtest_main)
-  target_include_directories(test_replay_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_replay_integration PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(test_replay_integration stylecast-node stylecast-sim)
-  gtest_discover_tests(test_replay_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
+  stylecast_integration_test(test_replay_integration replay/replay_integration_test.cpp TIMEOUT 180
+    LIBS stylecast_transport stylecast_eval stylecast_data stylecast_model RUNS stylecast-node stylecast-sim)
 endif()
 
 # Reliability: every fault kind of the simulator at up to 10 % at once, a flood of subject ids,
 # stalled and slow subscribers (tests/integration/faults); the soak's 60 s smoke run is in
 # bench/CMakeLists.txt (label soak).
 if(TARGET stylecast-node AND TARGET stylecast-sim)
-  add_executable(test_faults_integration integration/faults/faults_integration_test.cpp)
-  target_link_libraries(test_faults_integration PRIVATE stylecast_transport stylecast_motion
-                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
-  target_include_directories(test_faults_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_faults_integration PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(test_faults_integration stylecast-node stylecast-sim)
-  gtest_discover_tests(test_faults_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 180)
+  stylecast_integration_test(test_faults_integration faults/faults_integration_test.cpp TIMEOUT 180
+    LIBS stylecast_transport stylecast_motion nlohmann_json::nlohmann_json RUNS stylecast-node stylecast-sim)
 endif()
 
 # CURVE access control: stylecast keygen, a node with allow-lists, a listed and an unlisted
 # stylecast-sim, subscribers with and without keys (docs/security.md).
 if(TARGET stylecast-node AND TARGET stylecast-sim)
-  add_executable(test_security_integration integration/security/security_integration_test.cpp)
-  target_link_libraries(test_security_integration PRIVATE stylecast_transport GTest::gtest GTest::gtest_main)
-  target_include_directories(test_security_integration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-  target_compile_definitions(test_security_integration PRIVATE
-    STYLECAST_DATA_DIR="${STYLECAST_DATA_DIR}"
-    STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-  add_dependencies(test_security_integration stylecast stylecast-node stylecast-sim)
-  gtest_discover_tests(test_security_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 120)
+  stylecast_integration_test(test_security_integration security/security_integration_test.cpp TIMEOUT 120
+    LIBS stylecast_transport RUNS stylecast stylecast-node stylecast-sim)
 endif()
 
 # Nothing lost, nothing twice, in order: 10,000 paced frames and bursts from
 # build/bin/delivery_publisher to a subscriber in the test, over tcp loopback.
 add_executable(delivery_publisher integration/transport/delivery_publisher.cpp)
 target_link_libraries(delivery_publisher PRIVATE stylecast_transport)
-add_executable(test_delivery integration/transport/delivery_test.cpp)
-target_link_libraries(test_delivery PRIVATE stylecast_transport GTest::gtest GTest::gtest_main)
-target_include_directories(test_delivery PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_compile_definitions(test_delivery PRIVATE STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
-add_dependencies(test_delivery delivery_publisher)
-gtest_discover_tests(test_delivery DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration TIMEOUT 300)
+stylecast_integration_test(test_delivery transport/delivery_test.cpp TIMEOUT 300
+  LIBS stylecast_transport RUNS delivery_publisher)
 # The handshake tests in tests/unit/transport play raw libzmq peers (PLAIN, forged keys).
 target_link_libraries(test_transport PRIVATE cppzmq)

@@ -53,7 +53,7 @@ std::string channel_text(const bvh::ChannelList& channels) {
 }
 
 bool has_rotation(const bvh::ChannelList& channels) {
-  return std::any_of(channels.begin(), channels.end(), [](bvh::Channel c) { return c >= bvh::Channel::Xrotation; });
+  return std::any_of(channels.begin(), channels.end(), [](bvh::Channel c) { return c >= bvh::Channel::kXrotation; });
 }
 
 std::string vector_text(const Eigen::Vector3d& v) {

@@ -1,10 +1,12 @@
 #pragma once
 // Files that multi-process tests share with their children: a scratch directory, and the
 // endpoint file a process writes once it has bound (`--endpoint-file`).
+#include <unistd.h>
+
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -14,12 +16,15 @@
 
 namespace stylecast::test {
 
-/// A fresh directory under the system temp dir, removed with everything in it on destruction.
+/// A fresh directory under the system temp dir (named by prefix, pid and a counter, so tests in
+/// parallel never share one), removed with everything in it on destruction.
 class TempDir {
  public:
-  explicit TempDir(const std::string& prefix) {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / (prefix + std::to_string(rd()));
+  explicit TempDir(const std::string& prefix = "stylecast_test_") {
+    static std::atomic<int> counter{0};
+    path_ = std::filesystem::temp_directory_path() /
+            (prefix + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+    std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
   ~TempDir() {
@@ -29,6 +34,7 @@ class TempDir {
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
 
  private:
   std::filesystem::path path_;

@@ -27,7 +27,7 @@ inline kinematics::Skeleton chain_skeleton(double bone = 10.0) {
   s.parents = {-1, 0, 1, 2};
   s.offsets = {Eigen::Vector3d::Zero(), {0, bone, 0}, {0, bone, 0}, {0, bone, 0}};
   s.end_sites.assign(4, std::nullopt);
-  s.rotation_orders.assign(4, kinematics::EulerOrder::ZXY);
+  s.rotation_orders.assign(4, kinematics::EulerOrder::kZXY);
   s.translation_joint = 0;
   s.up_axis = 1;
   return s;

@@ -26,8 +26,8 @@ inline kinematics::Skeleton sample_skeleton() {
   s.offsets = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 10.5, 0), Eigen::Vector3d(0, 20.25, 1),
                Eigen::Vector3d(9, -5, 0)};
   s.end_sites = {std::nullopt, std::nullopt, Eigen::Vector3d(0, 8, 0), std::nullopt};
-  s.rotation_orders = {kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY,
-                       kinematics::EulerOrder::XYZ};
+  s.rotation_orders = {kinematics::EulerOrder::kZXY, kinematics::EulerOrder::kZXY, kinematics::EulerOrder::kZXY,
+                       kinematics::EulerOrder::kXYZ};
   s.translation_joint = 0;
   s.up_axis = 1;
   s.length_unit = "cm";

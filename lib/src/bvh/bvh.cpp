@@ -26,21 +26,21 @@ constexpr double kDroppedAngleTolerance_rad = 1e-6;
 EulerOrder order_from_axes(int first, int second) {
   switch (first * 3 + second) {
     case 0 * 3 + 1:
-      return EulerOrder::XYZ;
+      return EulerOrder::kXYZ;
     case 0 * 3 + 2:
-      return EulerOrder::XZY;
+      return EulerOrder::kXZY;
     case 1 * 3 + 0:
-      return EulerOrder::YXZ;
+      return EulerOrder::kYXZ;
     case 1 * 3 + 2:
-      return EulerOrder::YZX;
+      return EulerOrder::kYZX;
     case 2 * 3 + 0:
-      return EulerOrder::ZXY;
+      return EulerOrder::kZXY;
     default:
-      return EulerOrder::ZYX;
+      return EulerOrder::kZYX;
   }
 }
 
-Channel rotation_channel(int axis) { return static_cast<Channel>(static_cast<int>(Channel::Xrotation) + axis); }
+Channel rotation_channel(int axis) { return static_cast<Channel>(static_cast<int>(Channel::kXrotation) + axis); }
 
 /// Local translation and rotation of every joint at one frame.
 void local_transforms(const Motion& motion, const std::vector<detail::JointChannelMap>& maps, int frame,
@@ -157,17 +157,17 @@ int detect_translation_joint(const Motion& motion) {
 
 std::string_view to_string(Channel channel) {
   switch (channel) {
-    case Channel::Xposition:
+    case Channel::kXposition:
       return "Xposition";
-    case Channel::Yposition:
+    case Channel::kYposition:
       return "Yposition";
-    case Channel::Zposition:
+    case Channel::kZposition:
       return "Zposition";
-    case Channel::Xrotation:
+    case Channel::kXrotation:
       return "Xrotation";
-    case Channel::Yrotation:
+    case Channel::kYrotation:
       return "Yrotation";
-    case Channel::Zrotation:
+    case Channel::kZrotation:
       return "Zrotation";
   }
   return "?";
@@ -245,7 +245,7 @@ Motion from_pose_clip(const kinematics::PoseClip& clip, const std::vector<Channe
 
   Motion motion;
   motion.skeleton = skeleton;
-  motion.skeleton.rotation_orders.resize(static_cast<std::size_t>(joints), EulerOrder::ZXY);
+  motion.skeleton.rotation_orders.resize(static_cast<std::size_t>(joints), EulerOrder::kZXY);
   for (int j = 0; j < joints; ++j)
     if (maps[static_cast<std::size_t>(j)].has_rotation)
       motion.skeleton.rotation_orders[static_cast<std::size_t>(j)] = maps[static_cast<std::size_t>(j)].order;
@@ -293,9 +293,9 @@ std::vector<ChannelList> default_channel_layout(const kinematics::Skeleton& skel
   for (int j = 0; j < joints; ++j) {
     const EulerOrder order = static_cast<int>(skeleton.rotation_orders.size()) == joints
                                  ? skeleton.rotation_orders[static_cast<std::size_t>(j)]
-                                 : EulerOrder::ZXY;
+                                 : EulerOrder::kZXY;
     ChannelList& list = layout[static_cast<std::size_t>(j)];
-    if (j == 0 || j == skeleton.translation_joint) list = {Channel::Xposition, Channel::Yposition, Channel::Zposition};
+    if (j == 0 || j == skeleton.translation_joint) list = {Channel::kXposition, Channel::kYposition, Channel::kZposition};
     for (int i = 0; i < 3; ++i) list.push_back(rotation_channel(kinematics::euler_axis(order, i)));
   }
   return layout;

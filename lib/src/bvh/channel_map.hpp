@@ -9,7 +9,7 @@
 
 namespace stylecast::bvh::detail {
 
-inline bool is_rotation(Channel c) { return c >= Channel::Xrotation; }
+inline bool is_rotation(Channel c) { return c >= Channel::kXrotation; }
 /// 0 = X, 1 = Y, 2 = Z.
 inline int channel_axis(Channel c) { return static_cast<int>(c) % 3; }
 
@@ -20,7 +20,7 @@ std::optional<kinematics::EulerOrder> rotation_order_of(const ChannelList& chann
 struct JointChannelMap {
   std::array<int, 3> position_column{-1, -1, -1};  // per axis X, Y, Z; -1: keep the OFFSET's
   std::array<int, 3> rotation_column{-1, -1, -1};  // per slot of `order`; -1: angle zero
-  kinematics::EulerOrder order = kinematics::EulerOrder::ZXY;
+  kinematics::EulerOrder order = kinematics::EulerOrder::kZXY;
   bool has_rotation = false;
   bool has_position = false;
 };

@@ -57,18 +57,18 @@ std::optional<Channel> channel_from_name(std::string_view name) {
   return std::nullopt;
 }
 
-enum class NumberStatus { ok, bad, out_of_range };
+enum class NumberStatus { kOk, kBad, kOutOfRange };
 
 /// Parses a number filling [first, last) exactly. Accepts a leading '+' (some exporters
 /// write it); rejects inf, nan and magnitudes over kMaxMagnitude.
 NumberStatus parse_number(const char* first, const char* last, double& value) {
   if (first != last && *first == '+' && last - first > 1 && first[1] != '-') ++first;
   const auto [ptr, ec] = std::from_chars(first, last, value);
-  if (ec == std::errc::result_out_of_range) return NumberStatus::out_of_range;
-  if (ec != std::errc() || ptr != last) return NumberStatus::bad;
-  if (std::isnan(value)) return NumberStatus::bad;
-  if (!(std::fabs(value) <= kMaxMagnitude)) return NumberStatus::out_of_range;
-  return NumberStatus::ok;
+  if (ec == std::errc::result_out_of_range) return NumberStatus::kOutOfRange;
+  if (ec != std::errc() || ptr != last) return NumberStatus::kBad;
+  if (std::isnan(value)) return NumberStatus::kBad;
+  if (!(std::fabs(value) <= kMaxMagnitude)) return NumberStatus::kOutOfRange;
+  return NumberStatus::kOk;
 }
 
 /// The common case of motion data, "[-]digits[.digits]" with at most 19 digits whose value
@@ -167,11 +167,11 @@ class Parser {
     if (t.text.empty()) fail(t.line, "unexpected end of file: expected " + what());
     double value = 0.0;
     switch (parse_number(t.text.data(), t.text.data() + t.text.size(), value)) {
-      case NumberStatus::ok:
+      case NumberStatus::kOk:
         return value;
-      case NumberStatus::out_of_range:
+      case NumberStatus::kOutOfRange:
         fail(t.line, "number " + shown(t.text) + " out of range (|x| > 1e9) in " + what());
-      case NumberStatus::bad:
+      case NumberStatus::kBad:
         break;
     }
     fail(t.line, "bad number " + shown(t.text) + ", expected " + what());
@@ -198,7 +198,7 @@ class Parser {
     sk.parents.push_back(parent);
     sk.offsets.emplace_back(Eigen::Vector3d::Zero());
     sk.end_sites.emplace_back(std::nullopt);
-    sk.rotation_orders.push_back(kinematics::EulerOrder::ZXY);
+    sk.rotation_orders.push_back(kinematics::EulerOrder::kZXY);
     motion_.joint_channels.emplace_back();
     has_offset_.push_back(false);
     has_channels_.push_back(false);
@@ -345,10 +345,10 @@ class Parser {
       while (q != line_end && !is_blank(*q)) ++q;
       double value = 0.0;
       const NumberStatus status = parse_number(start, q, value);
-      if (status != NumberStatus::ok && count < channel_count) {
+      if (status != NumberStatus::kOk && count < channel_count) {
         const std::string where = "in frame " + std::to_string(frame + 1) + ", channel " + std::to_string(count + 1) +
                                   " (" + channel_label(count) + ")";
-        if (status == NumberStatus::out_of_range)
+        if (status == NumberStatus::kOutOfRange)
           fail(line_, "value " + shown({start, static_cast<std::size_t>(q - start)}) + " " + where +
                           " out of range (|x| > 1e9)");
         fail(line_, "bad number " + shown({start, static_cast<std::size_t>(q - start)}) + " " + where);

@@ -104,7 +104,7 @@ kinematics::Skeleton h36m_skeleton() {
     skeleton.offsets.emplace_back(j.x, j.y, j.z);
   }
   skeleton.end_sites.assign(kH36mJointCount, std::nullopt);
-  skeleton.rotation_orders.assign(kH36mJointCount, kinematics::EulerOrder::ZXY);
+  skeleton.rotation_orders.assign(kH36mJointCount, kinematics::EulerOrder::kZXY);
   skeleton.translation_joint = 0;
   skeleton.up_axis = 1;
   skeleton.length_unit = "mm";

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 
 #include <yaml-cpp/yaml.h>
 
@@ -28,7 +29,7 @@ EndpointAllocator::~EndpointAllocator() { release(); }
 
 std::string EndpointAllocator::allocate() {
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) throw std::runtime_error(std::string("cannot create a socket for a free port: ") + std::strerror(errno));
+  if (fd < 0) throw std::system_error(errno, std::generic_category(), "cannot create a socket for a free port");
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -38,7 +39,7 @@ std::string EndpointAllocator::allocate() {
       ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) != 0) {
     const int error = errno;
     ::close(fd);
-    throw std::runtime_error(std::string("cannot bind 127.0.0.1:0 for a free port: ") + std::strerror(error));
+    throw std::system_error(error, std::generic_category(), "cannot bind 127.0.0.1:0 for a free port");
   }
   sockets_.push_back(fd);
   return "tcp://127.0.0.1:" + std::to_string(ntohs(address.sin_port));

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <map>
 #include <stdexcept>
+#include <system_error>
 
 extern char** environ;
 
@@ -146,7 +147,7 @@ LaunchOutcome Supervisor::run() {
   std::vector<Child> children(processes_.size());
 
   if (::pipe2(g_signal_pipe, O_CLOEXEC | O_NONBLOCK) != 0)
-    throw std::runtime_error(std::string("launch: cannot create a pipe: ") + std::strerror(errno));
+    throw std::system_error(errno, std::generic_category(), "launch: cannot create a pipe");
   struct sigaction action {};
   action.sa_handler = on_signal;
   sigemptyset(&action.sa_mask);
@@ -223,7 +224,7 @@ LaunchOutcome Supervisor::run() {
 
     int out_pipe[2], err_pipe[2], status_pipe[2];
     if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0 || ::pipe2(status_pipe, O_CLOEXEC) != 0)
-      throw std::runtime_error(std::string("launch: cannot create a pipe: ") + std::strerror(errno));
+      throw std::system_error(errno, std::generic_category(), "launch: cannot create a pipe");
     const int dev_null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
 
     const pid_t pid = ::fork();
@@ -385,7 +386,7 @@ LaunchOutcome Supervisor::run() {
           owners.emplace_back(&c, &s);
         }
     const int ready = ::poll(fds.data(), fds.size(), static_cast<int>(wait.count()));
-    if (ready < 0 && errno != EINTR) throw std::runtime_error(std::string("launch: poll: ") + std::strerror(errno));
+    if (ready < 0 && errno != EINTR) throw std::system_error(errno, std::generic_category(), "launch: poll");
 
     if (ready > 0 && (fds[0].revents & POLLIN)) {
       unsigned char bytes[64];

@@ -128,10 +128,10 @@ RowView make_view(const StickMotion& m) {
     int left = -1, right = -1;
     for (int j = 0; j < J; ++j) {
       const int p = sk.parents[static_cast<std::size_t>(j)];
-      if (!v.drawn[static_cast<std::size_t>(j)] || p < 0 || v.sides[static_cast<std::size_t>(p)] != BodySide::centre)
+      if (!v.drawn[static_cast<std::size_t>(j)] || p < 0 || v.sides[static_cast<std::size_t>(p)] != BodySide::kCentre)
         continue;
-      if (left < 0 && v.sides[static_cast<std::size_t>(j)] == BodySide::left) left = j;
-      if (right < 0 && v.sides[static_cast<std::size_t>(j)] == BodySide::right) right = j;
+      if (left < 0 && v.sides[static_cast<std::size_t>(j)] == BodySide::kLeft) left = j;
+      if (right < 0 && v.sides[static_cast<std::size_t>(j)] == BodySide::kRight) right = j;
     }
     Eigen::Vector3d lateral = Eigen::Vector3d::Zero();
     if (left >= 0 && right >= 0)
@@ -403,18 +403,18 @@ BodySide body_side(std::string_view joint_name) {
     return starts_with(n, word) || starts_with(n, (l + "_").c_str()) || ends_with(n, "_" + l) ||
            (capital_pair && n[0] == letter);
   };
-  if (on_side("left", 'l')) return BodySide::left;
-  if (on_side("right", 'r')) return BodySide::right;
-  return BodySide::centre;
+  if (on_side("left", 'l')) return BodySide::kLeft;
+  if (on_side("right", 'r')) return BodySide::kRight;
+  return BodySide::kCentre;
 }
 
 Rgb side_shade(Rgb colour, BodySide side) {
   switch (side) {
-    case BodySide::left:
+    case BodySide::kLeft:
       return mix(colour, {1.0, 1.0, 1.0}, 0.35);
-    case BodySide::right:
+    case BodySide::kRight:
       return mix(colour, {0.0, 0.0, 0.0}, 0.25);
-    case BodySide::centre:
+    case BodySide::kCentre:
       break;
   }
   return colour;

@@ -107,9 +107,9 @@ struct Batch {
 
 class Sampler {
  public:
-  Sampler(const TrainerConfig& cfg, const TrainingData& data, const std::vector<TrainingTake>& takes,
+  Sampler(const TrainerConfig& cfg, const std::vector<TrainingTake>& takes,
           const MotionModel::Impl& model)
-      : cfg_(cfg), data_(data), takes_(takes), model_(model), dims_(model.info.normalisation.dims) {
+      : cfg_(cfg), takes_(takes), model_(model), dims_(model.info.normalisation.dims) {
     const int W = cfg.model.history + cfg.model.horizon;
     std::vector<double> weights;
     for (const auto& t : takes) weights.push_back(std::max<double>(0, static_cast<double>(t.poses.rows()) - W + 1));
@@ -132,7 +132,9 @@ class Sampler {
         const auto& take = takes_[pick_(rng)];
         const int T = static_cast<int>(take.poses.rows());
         if (T < H + F) {
-          if (attempt > 1000) throw std::runtime_error("sampler: no take fits history + horizon");
+          if (attempt > 1000)
+            throw InputError(cfg_.source.string(), "no training take has history + horizon (" + std::to_string(H + F) +
+                                                       ") frames");
           continue;
         }
         const int s = std::uniform_int_distribution<int>(0, T - H - F)(rng);
@@ -146,7 +148,9 @@ class Sampler {
         const int after = T - L - (s + H + 2 * F) + 1;  // starts s+H+2F .. T-L
         const int choices = std::max(0, before) + std::max(0, after);
         if (choices == 0) {
-          if (attempt > 1000) throw std::runtime_error("sampler: no take fits the demonstration length");
+          if (attempt > 1000)
+            throw InputError(cfg_.source.string(), "no training take is long enough for a demonstration of " +
+                                                       std::to_string(L) + " frames beside history and horizon");
           continue;
         }
         int d = std::uniform_int_distribution<int>(0, choices - 1)(rng);
@@ -171,7 +175,6 @@ class Sampler {
 
  private:
   const TrainerConfig& cfg_;
-  const TrainingData& data_;
   const std::vector<TrainingTake>& takes_;
   const MotionModel::Impl& model_;
   std::vector<int> dims_;
@@ -341,8 +344,8 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   if (resuming) torch::load(opt, (ckpt_dir / "optimizer.pt").string());
 
   // Fixed validation set: its own seed; demonstrations as long as predict() uses (the history).
-  Sampler train_sampler(cfg, data, data.train, m);
-  Sampler val_sampler(cfg, data, data.validation, m);
+  Sampler train_sampler(cfg, data.train, m);
+  Sampler val_sampler(cfg, data.validation, m);
   std::vector<Batch> val_batches;
   {
     std::mt19937_64 vrng(tc.seed + 1000003);

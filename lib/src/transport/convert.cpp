@@ -12,12 +12,12 @@ namespace {
 
 msgs::RotationOrder to_msg(kinematics::EulerOrder order) {
   switch (order) {
-    case kinematics::EulerOrder::XYZ: return msgs::ROTATION_ORDER_XYZ;
-    case kinematics::EulerOrder::XZY: return msgs::ROTATION_ORDER_XZY;
-    case kinematics::EulerOrder::YXZ: return msgs::ROTATION_ORDER_YXZ;
-    case kinematics::EulerOrder::YZX: return msgs::ROTATION_ORDER_YZX;
-    case kinematics::EulerOrder::ZXY: return msgs::ROTATION_ORDER_ZXY;
-    case kinematics::EulerOrder::ZYX: return msgs::ROTATION_ORDER_ZYX;
+    case kinematics::EulerOrder::kXYZ: return msgs::ROTATION_ORDER_XYZ;
+    case kinematics::EulerOrder::kXZY: return msgs::ROTATION_ORDER_XZY;
+    case kinematics::EulerOrder::kYXZ: return msgs::ROTATION_ORDER_YXZ;
+    case kinematics::EulerOrder::kYZX: return msgs::ROTATION_ORDER_YZX;
+    case kinematics::EulerOrder::kZXY: return msgs::ROTATION_ORDER_ZXY;
+    case kinematics::EulerOrder::kZYX: return msgs::ROTATION_ORDER_ZYX;
   }
   throw std::invalid_argument("skeleton_to_msg: invalid EulerOrder");
 }
@@ -25,12 +25,12 @@ msgs::RotationOrder to_msg(kinematics::EulerOrder order) {
 // Unchecked callers only want the hash, which does not depend on the order: XYZ stands in.
 kinematics::EulerOrder from_msg(msgs::RotationOrder order) {
   switch (order) {
-    case msgs::ROTATION_ORDER_XZY: return kinematics::EulerOrder::XZY;
-    case msgs::ROTATION_ORDER_YXZ: return kinematics::EulerOrder::YXZ;
-    case msgs::ROTATION_ORDER_YZX: return kinematics::EulerOrder::YZX;
-    case msgs::ROTATION_ORDER_ZXY: return kinematics::EulerOrder::ZXY;
-    case msgs::ROTATION_ORDER_ZYX: return kinematics::EulerOrder::ZYX;
-    default: return kinematics::EulerOrder::XYZ;
+    case msgs::ROTATION_ORDER_XZY: return kinematics::EulerOrder::kXZY;
+    case msgs::ROTATION_ORDER_YXZ: return kinematics::EulerOrder::kYXZ;
+    case msgs::ROTATION_ORDER_YZX: return kinematics::EulerOrder::kYZX;
+    case msgs::ROTATION_ORDER_ZXY: return kinematics::EulerOrder::kZXY;
+    case msgs::ROTATION_ORDER_ZYX: return kinematics::EulerOrder::kZYX;
+    default: return kinematics::EulerOrder::kXYZ;
   }
 }
 

@@ -1,6 +1,7 @@
 #include "stylecast/transport/message_summary.hpp"
 
 #include "internal.hpp"
+#include "stylecast/common/error.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -231,7 +232,7 @@ std::string message_to_json(const google::protobuf::Message& message) {
   std::string out;
   const auto status = google::protobuf::util::MessageToJsonString(message, &out, options);
   if (!status.ok())
-    throw std::runtime_error("cannot render " + message.GetDescriptor()->full_name() + " as JSON: " + status.ToString());
+    throw InputError(message.GetDescriptor()->full_name(), "cannot render as JSON: " + status.ToString());
   return out;
 }
 

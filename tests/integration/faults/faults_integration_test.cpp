@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "integration_paths.hpp"
 #include "process_files.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/transport/convert.hpp"
@@ -49,12 +50,8 @@ namespace tr = stylecast::transport;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 using SysClock = std::chrono::system_clock;
+using namespace test;  // integration_paths.hpp, process_files.hpp
 
-const fs::path kBin = STYLECAST_BIN_DIR;
-const fs::path kBandai = fs::path(STYLECAST_DATA_DIR) / "bandai2";
-const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
-
-fs::path take(const std::string& name) { return kBandai / ("dataset-2_" + name + ".bvh"); }
 
 // Sanitizer builds (CMakePresets.json "asan"): resident memory says nothing there (ASan keeps
 // freed memory in quarantine, plus its shadow), so the memory bounds are reported, not checked,

@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "process_files.hpp"
 #include "child_process.hpp"
 
 namespace stylecast::launch {
@@ -57,24 +58,7 @@ std::string read_text(const fs::path& path) {
   return ss.str();
 }
 
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = fs::temp_directory_path() /
-            ("stylecast-launch-it-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 // A launch of `stylecast launch FILE ARGS...` in a temp dir, output to files.
 class Launch {

@@ -19,6 +19,7 @@
 
 #include "child_process.hpp"
 #include "float_rounding.hpp"
+#include "integration_paths.hpp"
 #include "process_files.hpp"
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/common/fnv1a.hpp"
@@ -32,19 +33,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+using namespace test;  // integration_paths.hpp, process_files.hpp
 
-const fs::path kBin = STYLECAST_BIN_DIR;
-const fs::path kData = fs::path(STYLECAST_DATA_DIR) / "bandai2";
-const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
-
-fs::path take(const std::string& name) { return kData / ("dataset-2_" + name + ".bvh"); }
-
-// A scratch directory per test, with this suite's prefix.
-struct TempDir : test::TempDir {
-  TempDir() : test::TempDir("stylecast_node_test_") {}
-};
-using test::read_text;
-using test::wait_endpoint;
 
 std::uint64_t reason_count(const msgs::SubjectStatus& s, msgs::RejectReason reason) {
   for (const auto& r : s.rejected())
@@ -270,7 +260,7 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   // walker an elderly demonstration at 3 s. The node adapts in its worker (default
   // --adapt-steps): walker keeps its history style meanwhile, then switches to the adapted
   // demonstration, and the status says so. The twin replays the same take without a demo.
-  const fs::path unseen = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion-unseen";
+  const fs::path unseen = kModels / "bandai-locomotion-unseen";
   TempDir dir;
   const fs::path scenario = dir.path() / "scenario.yaml";
   {
@@ -460,7 +450,7 @@ TEST(NodeIntegration, BadInputFromASecondPublisherIsCountedAndDisturbsNoOneElse)
   other.parents = {-1, 0};
   other.offsets = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 10, 0)};
   other.end_sites = {std::nullopt, std::nullopt};
-  other.rotation_orders = {kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY};
+  other.rotation_orders = {kinematics::EulerOrder::kZXY, kinematics::EulerOrder::kZXY};
   const auto layout = transport::PoseLayout::of(other);
   std::uint64_t frame = 1;
   auto send_bad = [&] {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "integration_paths.hpp"
 #include "process_files.hpp"
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/data/takes.hpp"
@@ -50,13 +51,9 @@ namespace tr = stylecast::transport;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 using SysClock = std::chrono::system_clock;
+using namespace test;  // integration_paths.hpp, process_files.hpp
 
-const fs::path kBin = STYLECAST_BIN_DIR;
-const fs::path kData = STYLECAST_DATA_DIR;
-const fs::path kBandai = kData / "bandai2";
 const fs::path kH36mWalking = kData / "h36m" / "S5" / "walking_1.txt";
-const fs::path kModels = fs::path(STYLECAST_SOURCE_DIR) / "models";
-const fs::path kLocomotion = kModels / "bandai-locomotion";
 const fs::path kH36mModel = kModels / "h36m";
 
 #define SKIP_UNLESS_EXISTS(path)                                              \
@@ -65,11 +62,6 @@ const fs::path kH36mModel = kModels / "h36m";
   } while (0)
 
 // A scratch directory per test, with this suite's prefix.
-struct TempDir : test::TempDir {
-  TempDir() : test::TempDir("stylecast_replay_test_") {}
-};
-using test::read_text;
-using test::wait_endpoint;
 
 double ms_between(const google::protobuf::Timestamp& later, const google::protobuf::Timestamp& earlier) {
   return std::chrono::duration<double, std::milli>(tr::to_system_time(later) - tr::to_system_time(earlier)).count();
@@ -220,7 +212,7 @@ double max_abs_diff(const msgs::PredictedWindow& a, const msgs::PredictedWindow&
 
 TEST(ReplayIntegration, BandaiTestTakesAreServedInTimeAndBeatZeroVelocity) {
   SKIP_UNLESS_EXISTS(kBandai);
-  SKIP_UNLESS_EXISTS(kLocomotion / "weights.pt");
+  SKIP_UNLESS_EXISTS(kModel / "weights.pt");
   std::vector<std::string> takes;
   for (const char* style : {"normal", "elderly", "active"}) {
     const auto t = test_takes("walk", style);
@@ -234,7 +226,7 @@ TEST(ReplayIntegration, BandaiTestTakesAreServedInTimeAndBeatZeroVelocity) {
   sim_args.push_back("--loop");
   const std::string sim_ep = procs.start_sim("sim", sim_args);
   in.connect(sim_ep);
-  const std::string node_ep = procs.start_node("node", sim_ep, kLocomotion, {"--stride", "10"});
+  const std::string node_ep = procs.start_node("node", sim_ep, kModel, {"--stride", "10"});
   in.connect(node_ep);
 
   // The scorer, fed as `stylecast topic score` feeds it (FK of the real poses, mm).
@@ -446,7 +438,7 @@ TEST(ReplayIntegration, H36mWalkingWindowsEqualTheOfflineModelOnTheSameFrames) {
 
 TEST(ReplayIntegration, AStyleDemoMidStreamChangesTheWindowsOnlyFromTheSwitchOn) {
   SKIP_UNLESS_EXISTS(kBandai);
-  SKIP_UNLESS_EXISTS(kLocomotion / "weights.pt");
+  SKIP_UNLESS_EXISTS(kModel / "weights.pt");
   const auto normal = test_takes("walk", "normal"), elderly = test_takes("walk", "elderly");
   ASSERT_FALSE(normal.empty());
   ASSERT_FALSE(elderly.empty());
@@ -476,7 +468,7 @@ TEST(ReplayIntegration, AStyleDemoMidStreamChangesTheWindowsOnlyFromTheSwitchOn)
   in.connect(sim_ep);
   // b alone (no adaptation): the switch at the next window is what this test times; the
   // adapted path is NodeIntegration.AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop.
-  const std::string node_ep = procs.start_node("node", sim_ep, kLocomotion, {"--stride", "2", "--adapt-steps", "0"});
+  const std::string node_ep = procs.start_node("node", sim_ep, kModel, {"--stride", "2", "--adapt-steps", "0"});
   in.connect(node_ep);
   auto demo_windows = [&] {
     int n = 0;
@@ -592,7 +584,7 @@ TEST(ReplayIntegration, AStyleDemoMidStreamChangesTheWindowsOnlyFromTheSwitchOn)
 
 TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   SKIP_UNLESS_EXISTS(kBandai);
-  SKIP_UNLESS_EXISTS(kLocomotion / "weights.pt");
+  SKIP_UNLESS_EXISTS(kModel / "weights.pt");
   const auto normal = test_takes("walk", "normal");
   ASSERT_FALSE(normal.empty());
   const std::vector<std::string> sim_args = {"--bvh", normal.front().path.string(), "--subject", "walker", "--loop"};
@@ -600,7 +592,7 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   Listener in;
   const std::string sim_ep = procs.start_sim("sim1", sim_args);
   in.connect(sim_ep);
-  const std::string node_ep = procs.start_node("node1", sim_ep, kLocomotion, {"--stride", "10"});
+  const std::string node_ep = procs.start_node("node1", sim_ep, kModel, {"--stride", "10"});
   in.connect(node_ep);
   auto windows_from = [&](const std::string& node, SysClock::time_point captured_after) {
     int n = 0;
@@ -683,7 +675,7 @@ TEST(ReplayIntegration, SimAndNodeRestartsAreSurvivedOnTheSameEndpoint) {
   EXPECT_FALSE(procs["sim2"].wait_for_exit(0ms).has_value()) << procs.log("sim2");
   EXPECT_GE(in.got.poses["walker"].size(), poses_at_kill + 10) << "the simulator stopped publishing";
   const SysClock::time_point node_killed = SysClock::now();
-  const std::string node2_ep = procs.start_node("node2", sim_ep, kLocomotion, {"--stride", "10"}, node_ep);
+  const std::string node2_ep = procs.start_node("node2", sim_ep, kModel, {"--stride", "10"}, node_ep);
   ASSERT_EQ(node2_ep, node_ep);
   // Bound and serving from here (the model is loaded before the endpoint file is written).
   const SysClock::time_point node2_ready = SysClock::now();

@@ -14,6 +14,7 @@
 
 #include "child_process.hpp"
 #include "float_rounding.hpp"
+#include "integration_paths.hpp"
 #include "process_files.hpp"
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
@@ -25,23 +26,13 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+using namespace test;  // integration_paths.hpp, process_files.hpp
 
-const fs::path kBin = STYLECAST_BIN_DIR;
-const fs::path kData = fs::path(STYLECAST_DATA_DIR) / "bandai2";
-const fs::path kModel = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
-
-fs::path take(const std::string& name) { return kData / ("dataset-2_" + name + ".bvh"); }
-
-struct TempDir : test::TempDir {
-  TempDir() : test::TempDir("stylecast_security_test_") {}
-};
-using test::read_text;
-using test::wait_endpoint;
 
 #define REQUIRE_INPUTS()                                                                           \
   do {                                                                                             \
     if (!fs::exists(kModel / "weights.pt")) GTEST_SKIP() << "no model at " << kModel;              \
-    if (!fs::exists(take("walk_normal_001"))) GTEST_SKIP() << "motion data not found at " << kData; \
+    if (!fs::exists(take("walk_normal_001"))) GTEST_SKIP() << "motion data not found at " << kBandai; \
   } while (0)
 
 // `stylecast keygen` into dir; the public key it wrote.

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "child_process.hpp"
+#include "integration_paths.hpp"
 #include "process_files.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
@@ -28,8 +29,8 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+using test::kBin;
 
-const fs::path kBin = STYLECAST_BIN_DIR;
 
 double seconds_between(const google::protobuf::Timestamp& from, const google::protobuf::Timestamp& to) {
   return static_cast<double>(to.seconds() - from.seconds()) + 1e-9 * static_cast<double>(to.nanos() - from.nanos());

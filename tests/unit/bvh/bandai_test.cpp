@@ -39,7 +39,7 @@ TEST(BvhBandai, EveryTakeOfOneStyleParsesWithAPlausibleStandingPose) {
     EXPECT_GT(m.frame_count(), 10);
     EXPECT_NEAR(m.frame_time_s, 1.0 / 30.0, 1e-6);
     EXPECT_EQ(std::count_if(sk.end_sites.begin(), sk.end_sites.end(), [](const auto& e) { return e.has_value(); }), 5);
-    for (const auto order : sk.rotation_orders) EXPECT_EQ(order, kinematics::EulerOrder::ZXY);
+    for (const auto order : sk.rotation_orders) EXPECT_EQ(order, kinematics::EulerOrder::kZXY);
 
     // Heights at the first frame. "Head" is the base of the skull (its End Site is at zero
     // length, the head top is not in the file): 129-143 cm in the walks of all 962 takes,

@@ -108,8 +108,8 @@ TEST(BvhFormat, SkeletonNotInDepthFirstOrderIsWrittenDepthFirstWithItsColumns) {
   motion.skeleton.offsets = {Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(-1, 0, 0),
                              Eigen::Vector3d(0, 1, 0)};
   motion.skeleton.end_sites.assign(4, std::nullopt);
-  motion.skeleton.rotation_orders.assign(4, kinematics::EulerOrder::ZXY);
-  const ChannelList rot = {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation};
+  motion.skeleton.rotation_orders.assign(4, kinematics::EulerOrder::kZXY);
+  const ChannelList rot = {Channel::kZrotation, Channel::kXrotation, Channel::kYrotation};
   motion.joint_channels = {rot, rot, rot, rot};
   motion.channels.resize(1, 12);
   motion.channels << 10, 20, 30, 40, 50, 60, 70, 80, 90, 15, 25, 35;

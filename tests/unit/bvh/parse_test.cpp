@@ -37,7 +37,7 @@ TEST(BvhParse, ReadsSkeletonFieldsChannelsAndFrameTime) {
   EXPECT_TRUE(sk.end_sites[8].has_value());
   EXPECT_FALSE(sk.end_sites[0].has_value());
   EXPECT_FALSE(sk.end_sites[7].has_value());
-  for (const EulerOrder order : sk.rotation_orders) EXPECT_EQ(order, EulerOrder::ZXY);
+  for (const EulerOrder order : sk.rotation_orders) EXPECT_EQ(order, EulerOrder::kZXY);
   EXPECT_EQ(sk.length_unit, "cm");
   EXPECT_EQ(sk.up_axis, 1);
   EXPECT_EQ(sk.translation_joint, 0);
@@ -48,16 +48,16 @@ TEST(BvhParse, ReadsSkeletonFieldsChannelsAndFrameTime) {
   EXPECT_EQ(sut.first_channel(0), 0);
   EXPECT_EQ(sut.first_channel(1), 6);
   EXPECT_EQ(sut.first_channel(3), 12);
-  EXPECT_EQ(sut.joint_channels[0], (ChannelList{Channel::Xposition, Channel::Yposition, Channel::Zposition,
-                                                Channel::Zrotation, Channel::Xrotation, Channel::Yrotation}));
+  EXPECT_EQ(sut.joint_channels[0], (ChannelList{Channel::kXposition, Channel::kYposition, Channel::kZposition,
+                                                Channel::kZrotation, Channel::kXrotation, Channel::kYrotation}));
   for (int f = 0; f < 4; ++f)
     for (int c = 0; c < sut.channel_count(); ++c) EXPECT_NEAR(sut.channels(f, c), frames[f][c], 1e-12);
 }
 
 TEST(BvhParse, EveryEulerOrderComesFromTheChannelOrderAndRotatesAsDocumented) {
-  const std::pair<const char*, EulerOrder> orders[] = {{"XYZ", EulerOrder::XYZ}, {"XZY", EulerOrder::XZY},
-                                                       {"YXZ", EulerOrder::YXZ}, {"YZX", EulerOrder::YZX},
-                                                       {"ZXY", EulerOrder::ZXY}, {"ZYX", EulerOrder::ZYX}};
+  const std::pair<const char*, EulerOrder> orders[] = {{"XYZ", EulerOrder::kXYZ}, {"XZY", EulerOrder::kXZY},
+                                                       {"YXZ", EulerOrder::kYXZ}, {"YZX", EulerOrder::kYZX},
+                                                       {"ZXY", EulerOrder::kZXY}, {"ZYX", EulerOrder::kZYX}};
   for (const auto& [name, order] : orders) {
     SCOPED_TRACE(name);
     const std::vector<JointSpec> joints = {{"Root", -1, {0, 0, 0}, test::three_channels(name), std::nullopt},
@@ -65,7 +65,7 @@ TEST(BvhParse, EveryEulerOrderComesFromTheChannelOrderAndRotatesAsDocumented) {
     const std::vector<std::vector<double>> frames = {{30, -45, 60}};
     const Motion sut = parse(test::make_bvh(joints, frames), "orders.bvh");
     EXPECT_EQ(sut.skeleton.rotation_orders[0], order);
-    EXPECT_EQ(sut.skeleton.rotation_orders[1], EulerOrder::ZXY);  // no rotation channels: the default
+    EXPECT_EQ(sut.skeleton.rotation_orders[1], EulerOrder::kZXY);  // no rotation channels: the default
 
     // Intrinsic rotations in channel order: R = R_a0(30) R_a1(-45) R_a2(60).
     Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
@@ -90,7 +90,7 @@ TEST(BvhParse, PositionChannelsOfAnyJointReplaceItsOffset) {
   EXPECT_EIGEN_NEAR(p.row(1), Eigen::RowVector3d(-3, 79, 483), 1e-12);
   EXPECT_EIGEN_NEAR(p.row(2), Eigen::RowVector3d(-3 + 15, 79 + 7, 483), 1e-12);
   EXPECT_EQ(sut.skeleton.translation_joint, 1);
-  EXPECT_EQ(sut.skeleton.rotation_orders[2], EulerOrder::ZXY);  // Zrotation, then X, Y of zero angle
+  EXPECT_EQ(sut.skeleton.rotation_orders[2], EulerOrder::kZXY);  // Zrotation, then X, Y of zero angle
 }
 
 TEST(BvhParse, ChannelSubsetsInAnyOrder) {
@@ -100,9 +100,9 @@ TEST(BvhParse, ChannelSubsetsInAnyOrder) {
   };
   const std::vector<std::vector<double>> frames = {{90, 50, 0, 90}};
   const Motion sut = parse(test::make_bvh(joints, frames), "subset.bvh");
-  EXPECT_EQ(sut.skeleton.rotation_orders[0], EulerOrder::YXZ);
-  EXPECT_EQ(sut.skeleton.rotation_orders[1], EulerOrder::XYZ);
-  EXPECT_EQ(sut.joint_channels[0], (ChannelList{Channel::Yrotation, Channel::Zposition, Channel::Xrotation}));
+  EXPECT_EQ(sut.skeleton.rotation_orders[0], EulerOrder::kYXZ);
+  EXPECT_EQ(sut.skeleton.rotation_orders[1], EulerOrder::kXYZ);
+  EXPECT_EQ(sut.joint_channels[0], (ChannelList{Channel::kYrotation, Channel::kZposition, Channel::kXrotation}));
   const auto p = joint_positions(sut, 0);
   EXPECT_EIGEN_NEAR(p.row(0), Eigen::RowVector3d(1, 2, 50), 1e-12);
   // Ry(90) maps the child's +Y offset onto +Y (unchanged).
@@ -118,7 +118,7 @@ TEST(BvhParse, JointWithoutChannelsHasIdentityRotation) {
   ASSERT_EQ(sut.skeleton.joint_count(), 3);
   EXPECT_TRUE(sut.joint_channels[1].empty());
   EXPECT_TRUE(sut.joint_channels[2].empty());
-  EXPECT_EQ(sut.skeleton.rotation_orders[0], EulerOrder::ZXY);
+  EXPECT_EQ(sut.skeleton.rotation_orders[0], EulerOrder::kZXY);
   const auto p = joint_positions(sut, 0);
   EXPECT_EIGEN_NEAR(p.row(2), Eigen::RowVector3d(5, 9, 7), 1e-12);
 }

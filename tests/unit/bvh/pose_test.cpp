@@ -101,15 +101,15 @@ TEST(BvhPose, FromPoseClipWithAnotherOrderKeepsPositions) {
   std::vector<ChannelList> layout = default_channel_layout(clip.skeleton);
   for (auto& list : layout) {
     for (auto& c : list) {  // ZXY -> ZYX
-      if (c == Channel::Xrotation) {
-        c = Channel::Yrotation;
-      } else if (c == Channel::Yrotation) {
-        c = Channel::Xrotation;
+      if (c == Channel::kXrotation) {
+        c = Channel::kYrotation;
+      } else if (c == Channel::kYrotation) {
+        c = Channel::kXrotation;
       }
     }
   }
   const Motion back = from_pose_clip(clip, layout);
-  EXPECT_EQ(back.skeleton.rotation_orders[3], kinematics::EulerOrder::ZYX);
+  EXPECT_EQ(back.skeleton.rotation_orders[3], kinematics::EulerOrder::kZYX);
   for (int f = 0; f < 5; ++f) expect_same_positions(joint_positions(back, f), joint_positions(motion, f), 1e-6);
 }
 
@@ -118,11 +118,11 @@ TEST(BvhPose, DefaultChannelLayout) {
   const Motion motion = parse(test::make_bvh(joints, frames_moving_only(joints, 1, 2, 5)), "layout.bvh");
   const auto sut = default_channel_layout(motion.skeleton);
   ASSERT_EQ(sut.size(), 6u);
-  const ChannelList six = {Channel::Xposition, Channel::Yposition, Channel::Zposition,
-                           Channel::Yrotation, Channel::Xrotation, Channel::Zrotation};
+  const ChannelList six = {Channel::kXposition, Channel::kYposition, Channel::kZposition,
+                           Channel::kYrotation, Channel::kXrotation, Channel::kZrotation};
   EXPECT_EQ(sut[0], six);
   EXPECT_EQ(sut[1], six);  // the translation joint
-  EXPECT_EQ(sut[2], (ChannelList{Channel::Yrotation, Channel::Xrotation, Channel::Zrotation}));
+  EXPECT_EQ(sut[2], (ChannelList{Channel::kYrotation, Channel::kXrotation, Channel::kZrotation}));
   EXPECT_EQ(sut[5].size(), 3u);
 }
 
@@ -133,7 +133,7 @@ TEST(BvhPose, FromPoseClipRejectsLayoutsThatCannotCarryThePoses) {
   auto layout = default_channel_layout(clip.skeleton);
 
   auto no_translation = layout;
-  no_translation[0] = {Channel::Zrotation, Channel::Xrotation, Channel::Yrotation};
+  no_translation[0] = {Channel::kZrotation, Channel::kXrotation, Channel::kYrotation};
   EXPECT_THROW(from_pose_clip(clip, no_translation), std::invalid_argument);
 
   auto too_short = layout;
@@ -145,7 +145,7 @@ TEST(BvhPose, FromPoseClipRejectsLayoutsThatCannotCarryThePoses) {
   EXPECT_THROW(from_pose_clip(clip, no_rotation), std::invalid_argument);
 
   auto one_axis = layout;
-  one_axis[4] = {Channel::Xrotation};
+  one_axis[4] = {Channel::kXrotation};
   EXPECT_THROW(from_pose_clip(clip, one_axis), std::invalid_argument);
 
   // A joint whose rotations are all identity may drop its rotation channels.

@@ -43,7 +43,7 @@ TEST(H36mSkeleton, ThirtyTwoJointsInTheCanonicalLayout) {
   EXPECT_EQ(sut.parents[30], 27);
   EXPECT_EQ(sut.find("LeftUpLeg"), 6);
   EXPECT_NEAR(sut.offsets[2].y(), -442.894612, 1e-9);
-  EXPECT_EQ(sut.rotation_orders[5], kinematics::EulerOrder::ZXY);
+  EXPECT_EQ(sut.rotation_orders[5], kinematics::EulerOrder::kZXY);
 }
 
 TEST(H36mSkeleton, RestPoseHasLegsDownAndHeadUp) {

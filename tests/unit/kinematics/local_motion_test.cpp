@@ -19,7 +19,7 @@ Skeleton walker_skeleton() {
   s.offsets = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 10, 0),
                Eigen::Vector3d(2, -8, 0)};
   s.end_sites.assign(4, std::nullopt);
-  s.rotation_orders.assign(4, EulerOrder::ZXY);
+  s.rotation_orders.assign(4, EulerOrder::kZXY);
   s.translation_joint = 1;  // as in Bandai-Namco: a static root above the hips
   return s;
 }

@@ -18,7 +18,7 @@ Skeleton small_skeleton(int translation_joint = 0) {
   s.offsets = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, 10, 0), Eigen::Vector3d(0, 5, 0),
                Eigen::Vector3d(2, -8, 0)};
   s.end_sites.assign(4, std::nullopt);
-  s.rotation_orders.assign(4, EulerOrder::ZXY);
+  s.rotation_orders.assign(4, EulerOrder::kZXY);
   s.translation_joint = translation_joint;
   return s;
 }

@@ -115,19 +115,19 @@ INSTANTIATE_TEST_SUITE_P(AllOrders, EulerOrderTest, ::testing::ValuesIn(kAllEule
 TEST(EulerOrder, RejectsUnknownNames) {
   EXPECT_FALSE(parse_euler_order("XXY"));
   EXPECT_FALSE(parse_euler_order("XY"));
-  EXPECT_EQ(parse_euler_order("zxy"), EulerOrder::ZXY);
+  EXPECT_EQ(parse_euler_order("zxy"), EulerOrder::kZXY);
 }
 
 TEST(Rotmat2EulerMartinez, InvertsTransposedXyzConvention) {
   // The benchmark's formula returns (E1, E2, E3) with R = Rx(-E1) Ry(-E2) Rz(-E3).
   for (const auto& R : sample_rotations()) {
     const Eigen::Vector3d e = rotmat2euler_martinez(R);
-    expect_same_rotation(euler_to_matrix(-e, EulerOrder::XYZ), R, 1e-7);
+    expect_same_rotation(euler_to_matrix(-e, EulerOrder::kXYZ), R, 1e-7);
   }
 }
 
 TEST(Rotmat2EulerMartinez, SpecialCaseAtExactlyPlusMinusOne) {
-  Eigen::Matrix3d R = euler_to_matrix(Eigen::Vector3d(0.5, -M_PI / 2, 0.0), EulerOrder::XYZ);
+  Eigen::Matrix3d R = euler_to_matrix(Eigen::Vector3d(0.5, -M_PI / 2, 0.0), EulerOrder::kXYZ);
   R(0, 2) = -1.0;  // force the exact branch
   const Eigen::Vector3d e = rotmat2euler_martinez(R);
   EXPECT_DOUBLE_EQ(e[1], M_PI / 2);

@@ -67,7 +67,7 @@ StickMotion walker(int frames, int observed, const std::string& label = "walker"
   sk.parents = {-1, 0, 1, 0, 0};
   sk.offsets.assign(5, Eigen::Vector3d::Zero());
   sk.end_sites.assign(5, std::nullopt);
-  sk.rotation_orders.assign(5, kinematics::EulerOrder::ZXY);
+  sk.rotation_orders.assign(5, kinematics::EulerOrder::kZXY);
   sk.length_unit = "cm";
   m.frame_time_s = 0.1;
   m.observed_frames = observed;
@@ -234,21 +234,21 @@ TEST(StickFigure, PoseClipFramesAreForwardKinematics) {
 }
 
 TEST(BodySide, FromCommonJointNames) {
-  EXPECT_EQ(body_side("LeftUpLeg"), BodySide::left);
-  EXPECT_EQ(body_side("UpperArm_L"), BodySide::left);
-  EXPECT_EQ(body_side("L_Wrist_End"), BodySide::left);
-  EXPECT_EQ(body_side("mixamorig:LeftHand"), BodySide::left);
-  EXPECT_EQ(body_side("RightToeBase_Site"), BodySide::right);
-  EXPECT_EQ(body_side("Foot_R"), BodySide::right);
-  EXPECT_EQ(body_side("RHand"), BodySide::right);
-  EXPECT_EQ(body_side("Hips"), BodySide::centre);
-  EXPECT_EQ(body_side("LowerBack"), BodySide::centre);
-  EXPECT_EQ(body_side("Head"), BodySide::centre);
+  EXPECT_EQ(body_side("LeftUpLeg"), BodySide::kLeft);
+  EXPECT_EQ(body_side("UpperArm_L"), BodySide::kLeft);
+  EXPECT_EQ(body_side("L_Wrist_End"), BodySide::kLeft);
+  EXPECT_EQ(body_side("mixamorig:LeftHand"), BodySide::kLeft);
+  EXPECT_EQ(body_side("RightToeBase_Site"), BodySide::kRight);
+  EXPECT_EQ(body_side("Foot_R"), BodySide::kRight);
+  EXPECT_EQ(body_side("RHand"), BodySide::kRight);
+  EXPECT_EQ(body_side("Hips"), BodySide::kCentre);
+  EXPECT_EQ(body_side("LowerBack"), BodySide::kCentre);
+  EXPECT_EQ(body_side("Head"), BodySide::kCentre);
 }
 
 TEST(BodySide, ShadesAreLighterOnTheLeftAndDarkerOnTheRight) {
-  const Rgb left = side_shade(kObservedColour, BodySide::left);
-  const Rgb right = side_shade(kObservedColour, BodySide::right);
+  const Rgb left = side_shade(kObservedColour, BodySide::kLeft);
+  const Rgb right = side_shade(kObservedColour, BodySide::kRight);
   EXPECT_GT(left.r + left.g + left.b, kObservedColour.r + kObservedColour.g + kObservedColour.b);
   EXPECT_LT(right.r + right.g + right.b, kObservedColour.r + kObservedColour.g + kObservedColour.b);
 }

@@ -15,7 +15,7 @@ inline kinematics::Skeleton fake_skeleton(double spine = 10.0) {
   s.parents = {-1, 0};
   s.offsets = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0, spine, 0)};
   s.end_sites = {std::nullopt, std::nullopt};
-  s.rotation_orders = {kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY};
+  s.rotation_orders = {kinematics::EulerOrder::kZXY, kinematics::EulerOrder::kZXY};
   return s;
 }
 

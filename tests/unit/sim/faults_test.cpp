@@ -24,7 +24,7 @@ transport::PoseLayout layout() {
   skeleton.parents = {-1, 0};
   skeleton.offsets = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 10, 0)};
   skeleton.end_sites = {std::nullopt, std::nullopt};
-  skeleton.rotation_orders = {kinematics::EulerOrder::ZXY, kinematics::EulerOrder::ZXY};
+  skeleton.rotation_orders = {kinematics::EulerOrder::kZXY, kinematics::EulerOrder::kZXY};
   return transport::PoseLayout::of(skeleton);
 }
 

@@ -17,7 +17,7 @@
 
 namespace stylecast::bvh {
 
-enum class Channel : std::uint8_t { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
+enum class Channel : std::uint8_t { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 
 std::string_view to_string(Channel channel);
 

@@ -13,10 +13,10 @@
 
 namespace stylecast::kinematics {
 
-enum class EulerOrder { XYZ, XZY, YXZ, YZX, ZXY, ZYX };
+enum class EulerOrder { kXYZ, kXZY, kYXZ, kYZX, kZXY, kZYX };
 
-inline constexpr EulerOrder kAllEulerOrders[] = {EulerOrder::XYZ, EulerOrder::XZY, EulerOrder::YXZ,
-                                                  EulerOrder::YZX, EulerOrder::ZXY, EulerOrder::ZYX};
+inline constexpr EulerOrder kAllEulerOrders[] = {EulerOrder::kXYZ, EulerOrder::kXZY, EulerOrder::kYXZ,
+                                                  EulerOrder::kYZX, EulerOrder::kZXY, EulerOrder::kZYX};
 
 /// "XYZ", "ZXY", ...
 std::string to_string(EulerOrder order);

@@ -53,7 +53,7 @@ class EndpointAllocator {
   EndpointAllocator(const EndpointAllocator&) = delete;
   EndpointAllocator& operator=(const EndpointAllocator&) = delete;
 
-  /// "tcp://127.0.0.1:PORT". Throws std::runtime_error when no socket can be bound.
+  /// "tcp://127.0.0.1:PORT". Throws std::system_error when no socket can be bound.
   std::string allocate();
   /// Closes the held sockets (idempotent).
   void release();

@@ -35,7 +35,7 @@ inline constexpr Rgb kBackgroundColour{1.0, 1.0, 1.0};
 
 /// Which side of the body a joint is on, from its name: "Left..."/"L_..."/"..._L" (any case)
 /// is left, the same with R/Right is right, anything else centre.
-enum class BodySide { centre, left, right };
+enum class BodySide { kCentre, kLeft, kRight };
 BodySide body_side(std::string_view joint_name);
 
 /// The colour a bone ending at a joint of `side` is drawn in: the centre (spine, head) in

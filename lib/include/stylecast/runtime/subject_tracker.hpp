@@ -10,15 +10,9 @@
 //  - PoseFrame: needs the subject's accepted skeleton (UNKNOWN_SKELETON; SKELETON_MISMATCH
 //    when it names the rejected one); before the first skeleton, up to pending_frames wait
 //    for it. Layout and values checked (pose_from_msg reasons).
-//    frame_index against the last accepted one:
-//      equal                         DUPLICATE, dropped
-//      lower, header.sequence == 1 after a higher one, or lower by more than
-//      restart_frames                 the stream restarted: history reset, accepted
-//      lower otherwise               OUT_OF_ORDER, dropped
-//      higher by 1                   accepted
-//      higher by 2..max_bridge+1     the missing frames are bridged (interpolated: root
-//                                    position linearly, rotations by slerp), counted
-//      higher by more                history reset (counted), accepted as the first frame
+//    frame_index against the last accepted one: frame_order.hpp's rules (DUPLICATE and
+//    OUT_OF_ORDER dropped, a restart or a long gap resets the history, a short gap bridged by
+//    interpolation and counted).
 //  - StyleDemo (acted on once per (publisher, sequence)): a demonstration is checked
 //    (subject's skeleton, >= demo_min frames) and encoded into b once; a preset is looked up
 //    in the style library; clear returns to HISTORY. The new style applies from the next
@@ -57,7 +51,9 @@
 #include "stylecast/msgs/skeleton.pb.h"
 #include "stylecast/msgs/status.pb.h"
 #include "stylecast/msgs/style.pb.h"
+#include "stylecast/runtime/frame_order.hpp"
 #include "stylecast/runtime/predictor.hpp"
+#include "stylecast/runtime/status_figures.hpp"
 #include "stylecast/runtime/style_adapter.hpp"
 #include "stylecast/runtime/style_library.hpp"
 #include "stylecast/transport/codec.hpp"
@@ -65,7 +61,6 @@
 
 namespace stylecast::runtime {
 
-using Clock = std::chrono::steady_clock;
 
 struct TrackerOptions {
   int window = 0;          ///< m: frames a window covers at least (0: the model's window)
@@ -116,24 +111,6 @@ struct StyleInUse {
   int adapt_steps = 0;
 
   msgs::StyleState to_msg() const;
-};
-
-/// Rejections of one reason: count and the most recent message.
-struct ReasonCount {
-  std::uint64_t count = 0;
-  std::string last_message;
-};
-
-/// Latencies of recent windows (a ring of the last kCapacity samples with their times).
-class LatencyWindow {
- public:
-  static constexpr std::size_t kCapacity = 2048;
-  void add(std::chrono::nanoseconds latency, Clock::time_point when);
-  /// Percentiles over the samples of the last `span` before `now`.
-  msgs::LatencyStats to_msg(Clock::time_point now, std::chrono::seconds span = std::chrono::seconds(10)) const;
-
- private:
-  std::deque<std::pair<Clock::time_point, std::chrono::nanoseconds>> samples_;
 };
 
 /// What is kept per subject.
@@ -276,6 +253,7 @@ class SubjectTracker {
   const StyleLibrary* library_;
   StyleAdapter* adapter_ = nullptr;
   std::uint64_t adaptations_done_ = 0, adaptations_refused_ = 0;
+  FrameOrderRules frame_rules_;
   int stride_, horizon_;
   std::size_t keep_frames_;
   std::map<std::string, SubjectState> subjects_;
@@ -291,9 +269,5 @@ class SubjectTracker {
   LatencyWindow all_latency_;
   std::vector<Notice> notices_;
 };
-
-/// Interpolates between two poses: root position linearly, each joint rotation by slerp.
-/// t in [0, 1].
-Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t);
 
 }  // namespace stylecast::runtime

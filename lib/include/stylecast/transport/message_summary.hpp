@@ -35,7 +35,7 @@ std::string summarize(const Envelope& envelope, const SummaryOptions& options = 
 /// One line for a rejected message: "pose/S1  REJECTED unparsable: <failure.message>".
 std::string summarize(const DecodeFailure& failure);
 
-/// The message as one line of JSON (no trailing newline). Throws std::runtime_error if
+/// The message as one line of JSON (no trailing newline). Throws InputError (the type name) if
 /// protobuf cannot render it (only for values outside the JSON mapping's range, such as an
 /// invalid Timestamp, which decode() already rejects).
 std::string message_to_json(const google::protobuf::Message& message);
