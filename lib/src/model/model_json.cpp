@@ -98,7 +98,7 @@ json config_json(const ModelConfig& c) {
           {"window", c.window},           {"horizon", c.horizon},
           {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
           {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
-          {"local_motion", c.local_motion}};
+          {"local_motion", c.local_motion}, {"history_max", c.history_max}};
 }
 
 ModelConfig json_config(const json& j) {
@@ -116,6 +116,7 @@ ModelConfig json_config(const json& j) {
   c.canonicalise = j.at("canonicalise").get<bool>();
   c.drop_global = j.at("drop_global").get<bool>();
   c.local_motion = j.value("local_motion", false);  // absent in the first models
+  if (j.contains("history_max")) c.history_max = json_int(j.at("history_max"), "history_max", 0, kMaxFrames);
   return c;
 }
 
@@ -220,6 +221,10 @@ ModelInfo model_info_from_json(const json& j) {
       j.at("skeleton").at("stable_id").get<std::string>() != std::to_string(info.skeleton.stable_id()))
     throw std::invalid_argument("skeleton stable_id does not match its joints (edited or corrupt)");
   info.config = json_config(j.at("config"));
+  // Models trained before config.history_max say it in their training summary only.
+  if (!j.at("config").contains("history_max") && j.contains("training") && j.at("training").is_object() &&
+      j.at("training").contains("history_max"))
+    info.config.history_max = json_int(j.at("training").at("history_max"), "training.history_max", 0, kMaxFrames);
   const auto& n = j.at("normalisation");
   info.normalisation.dims = json_ints(n.at("dims"), "normalisation.dims", 0, std::numeric_limits<int>::max());
   info.normalisation.mean = json_float_vector(n.at("mean"));

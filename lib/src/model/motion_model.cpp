@@ -326,7 +326,9 @@ PoseSequence MotionModel::generate(const PoseSequence& initial, const PoseSequen
 PolicyState MotionModel::new_state() const {
   PolicyState s;
   s.data().recent.resize(0, impl_->info.pose_dim());
-  s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
+  // A model that reads exactly its last `history` frames keeps no running encoder state:
+  // rollout() re-encodes the recent frames.
+  if (impl_->info.config.encoder_runs_on()) s.data().h = torch::zeros({1, 1, impl_->info.config.hidden});
   return s;
 }
 
@@ -339,7 +341,7 @@ void MotionModel::observe(PolicyState& state, const Eigen::Ref<const Eigen::Vect
   auto& d = state.data();
   if (d.recent.cols() != info.pose_dim()) d = new_state().data();
   const Eigen::Index n = d.recent.rows();
-  {
+  if (d.h.defined()) {
     // Features of this frame after the previous one, both relative to the previous frame
     // (they are frame-invariant, so any reference gives the same values).
     torch::NoGradGuard no_grad;

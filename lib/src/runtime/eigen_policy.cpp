@@ -6,6 +6,7 @@
 #include "stylecast/runtime/eigen_policy.hpp"
 
 #include <algorithm>
+#include <deque>
 #include <stdexcept>
 
 #include "stylecast/common/error.hpp"
@@ -93,6 +94,9 @@ class EigenState final : public PredictorState {
   // (stepped for all subjects at once at the next rollout).
   mutable VecF h;
   mutable std::vector<VecF> pending;
+  // A model whose encoder does not run on (ModelConfig::encoder_runs_on): the input features
+  // of the last `history` frames, re-encoded from a zero state for every window.
+  std::deque<VecF> recent_inputs;
 };
 
 class EigenPredictor final : public Predictor {
@@ -180,7 +184,12 @@ class EigenPredictor final : public Predictor {
     VecF x(2 * D_);
     x.head(D_) = pose_features(M.col(0));
     x.tail(D_) = velocity.cwiseQuotient(vstd_);
-    s.pending.push_back(std::move(x));
+    if (info_.config.encoder_runs_on()) {
+      s.pending.push_back(std::move(x));
+    } else {
+      s.recent_inputs.push_back(std::move(x));
+      while (s.recent_inputs.size() > static_cast<std::size_t>(info_.config.history)) s.recent_inputs.pop_front();
+    }
     s.row = row.row(0).transpose();
     s.modelled = M.col(0);
     s.velocity = std::move(velocity);
@@ -324,7 +333,17 @@ class EigenPredictor final : public Predictor {
     const int H = cfg.hidden, Z = cfg.latent, m = cfg.window;
     {
       std::vector<const EigenState*> batch;
-      for (std::size_t i = lo; i < hi; ++i) batch.push_back(static_cast<const EigenState*>(states[i]));
+      for (std::size_t i = lo; i < hi; ++i) {
+        const auto* s = static_cast<const EigenState*>(states[i]);
+        if (!info_.config.encoder_runs_on()) {
+          // The last `history` frames as MotionModel::rollout(history) reads them: from a zero
+          // state, the first frame without a velocity.
+          s->h = VecF::Zero(H);
+          s->pending.assign(s->recent_inputs.begin(), s->recent_inputs.end());
+          s->pending.front().tail(D_).setZero();
+        }
+        batch.push_back(s);
+      }
       flush_pending(batch);
     }
     // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.

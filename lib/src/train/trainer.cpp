@@ -330,6 +330,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     info.skeleton = data.skeleton;
     info.frame_time_s = data.frame_time_s;
     info.config = cfg.model;
+    info.config.history_max = tc.history_max;  // what the node's encoder may run on for (ModelConfig)
     info.normalisation = compute_normalisation(cfg, data);
     model = std::make_unique<MotionModel>(info, tc.seed);
   }

@@ -381,8 +381,9 @@ TEST(ReplayIntegration, H36mWalkingWindowsEqualTheOfflineModelOnTheSameFrames) {
   for (const auto& w : in.got.windows[subject]) by_last[w.msg.first_frame_index() - 1] = &w.msg;
   const std::uint64_t stride = static_cast<std::uint64_t>(cfg.window);  // default K = m
 
-  // Replay the node's frames offline: MotionModel::observe one at a time (the encoder state
-  // summarises everything since the first frame), rollout under b at each window.
+  // Replay the node's frames offline: MotionModel::observe one at a time (this model trained on
+  // one history length: the encoder reads the last 50 frames, ModelConfig::history_max),
+  // rollout under b at each window.
   model::PolicyState state = model.new_state();
   Eigen::VectorXf b;
   std::uint64_t b_epoch = ~std::uint64_t{0};

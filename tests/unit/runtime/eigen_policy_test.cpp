@@ -155,6 +155,35 @@ TEST_P(EigenMatchesTorch, AnAdaptedSubjectGetsTheSameWindowsOnBothPathsFromTheSh
   EXPECT_GT((adapted - torch_main->rollout(*ts, a.b, info.config.horizon)).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+TEST_P(EigenMatchesTorch, TheEncoderSeesTheHistoryLengthsTrainingSaw) {
+  // models/h36m trained on histories of exactly 50 frames: for every window both paths read
+  // the last 50 frames, as `stylecast eval h36m` and predict() do, however long the stream.
+  // The locomotion models trained on 30-60 frames (train.history_max): their encoder runs on.
+  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
+  auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
+  const auto& info = model->info();
+  EXPECT_EQ(info.config.encoder_runs_on(), GetParam() != "h36m") << "history_max " << info.config.history_max;
+  const auto torch_path = make_torch_predictor(model, "m");
+  const auto eigen_path = make_eigen_predictor(*model, "m");
+  const int history = info.config.history;
+  const auto motion = synthetic_motion(info, 4 * history + 3, 23);
+  auto ts = torch_path->new_state();
+  auto es = eigen_path->new_state();
+  for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+    torch_path->observe(*ts, motion.row(f).transpose());
+    eigen_path->observe(*es, motion.row(f).transpose());
+  }
+  const Eigen::VectorXf b = torch_path->encode_behavior(motion.bottomRows(info.config.demo_length));
+  const auto last_history = model->rollout(motion.bottomRows(history), b, info.config.horizon);
+  const auto running = torch_path->rollout(*ts, b, info.config.horizon);
+  expect_close(eigen_path->rollout(*es, b, info.config.horizon), running, 1e-5);
+  if (info.config.encoder_runs_on())
+    EXPECT_GT((running - last_history).cwiseAbs().maxCoeff(), 1e-4) << "the encoder should remember more";
+  else
+    expect_close(running, last_history, 1e-6);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedModels, EigenMatchesTorch, ::testing::Values("h36m", "bandai-locomotion"));
 
 }  // namespace

@@ -54,6 +54,14 @@ struct ModelConfig {
   bool canonicalise = false;
   bool local_motion = false;
   bool drop_global = false;   ///< dims 0-5 (global translation, rotation) held, not modelled
+  /// The longest history the policy encoder was trained on (train.history_max; 0: `history`
+  /// alone). The node's encoder must see what training saw: a model trained on one length
+  /// reads exactly its last `history` frames for every window (re-encoded); one trained on a
+  /// range of lengths advances one GRU step per observed frame and runs on.
+  int history_max = 0;
+
+  /// Whether the node's policy encoder runs on frame by frame (see history_max).
+  bool encoder_runs_on() const { return history_max > history; }
 };
 
 /// Which pose dimensions are modelled and how they are scaled.
@@ -212,8 +220,9 @@ class MotionModel {
   /// Pushes one observed pose (world frame, pose_dim values).
   void observe(PolicyState& state, const Eigen::Ref<const Eigen::VectorXd>& pose) const;
   /// `frames` future poses from the state under b. Equals rollout(recent_frames, b, frames)
-  /// while frames_observed() <= history; afterwards an incremental model's encoder
-  /// summarises everything observed since the state was created.
+  /// while frames_observed() <= history, and always when the encoder does not run on
+  /// (ModelConfig::encoder_runs_on); afterwards a running encoder summarises everything
+  /// observed since the state was created.
   /// @pre frames_observed() >= 1
   PoseSequence rollout(const PolicyState& state, const Eigen::VectorXf& b, int frames) const;
 

@@ -89,7 +89,8 @@ struct MotionModel::Impl {
 struct PolicyState::Data {
   PoseSequence recent;  // last `history` observed frames, world frame
   long count = 0;
-  torch::Tensor h;      // (1, 1, H) running encoder state (non-canonicalising models)
+  torch::Tensor h;      // (1, 1, H) running encoder state; undefined when it does not run on
+                        // (ModelConfig::encoder_runs_on: rollout re-encodes `recent`)
 };
 
 /// Checks finite, width and frame count of a pose sequence given to the model.
