@@ -38,6 +38,8 @@
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
+#include "stylecast/transport/convert.hpp"
+#include "wire.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
 
@@ -276,7 +278,7 @@ CapacityResult capacity_run(const runtime::Predictor& predictor, const kinematic
     k.mutable_header()->set_publisher_id("sim");
     k.mutable_header()->set_sequence(1);
     k.mutable_header()->set_subject_id(names.back());
-    tracker.on_skeleton(k, t0);
+    tracker.on_skeleton(node::wire::skeleton_input(k), t0);
   }
   auto frame_msg = [&](int s, int f) {
     msgs::PoseFrame m = transport::pose_to_msg(layout, take.poses.row((f + 7 * s) % take.poses.rows()).transpose(),
@@ -297,15 +299,16 @@ CapacityResult capacity_run(const runtime::Predictor& predictor, const kinematic
     const auto t = Clock::now();
     for (const auto& mp : wire) {
       auto d = transport::decode(mp);
-      if (d) tracker.on_envelope(*d, Clock::now());
+      if (d) node::wire::feed(tracker, *d, Clock::now());
     }
     std::size_t bytes = 0;
-    for (auto& w : tracker.compute_due()) {
-      w.window.mutable_header()->set_publisher_id("node");
-      w.window.mutable_header()->set_sequence(static_cast<std::uint64_t>(f + 1));
-      *w.window.mutable_header()->mutable_publish_time() = transport::now_timestamp();
-      *w.window.mutable_compute_latency() = transport::to_duration(Clock::now() - w.last_receive);
-      bytes += transport::encode(transport::prediction_topic(w.subject), w.window)[2].size();
+    for (const auto& w : tracker.compute_due()) {
+      msgs::PredictedWindow window = node::wire::window(w);
+      window.mutable_header()->set_publisher_id("node");
+      window.mutable_header()->set_sequence(static_cast<std::uint64_t>(f + 1));
+      *window.mutable_header()->mutable_publish_time() = transport::now_timestamp();
+      *window.mutable_compute_latency() = transport::to_duration(Clock::now() - w.last_receive);
+      bytes += transport::encode(transport::prediction_topic(w.subject), window)[2].size();
     }
     (void)tracker.take_notices();
     if (f >= warm) tick_ms.push_back(us_since(t) / 1000.0);

@@ -44,9 +44,10 @@ add_library(stylecast_model_internal INTERFACE)
 target_include_directories(stylecast_model_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/model/internal)
 stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval
                PRIVATE_DEPS stylecast_model_internal ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
-# The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log.
+# The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log;
+# free of the wire (node/wire.hpp converts messages).
 # runtime/eigen_policy.cpp has Eigen route its float matrix products to BLAS (EIGEN_USE_BLAS):
 # Debian's OpenBLAS picks AVX2/AVX-512 kernels at run time, which a portable -O3 build of
 # Eigen's own kernels (SSE2) cannot; the same library libtorch already loads.
 find_package(BLAS REQUIRED)
-stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model stylecast_transport PRIVATE_DEPS BLAS::BLAS)
+stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model PRIVATE_DEPS BLAS::BLAS)

@@ -1,5 +1,6 @@
-// stylecast-node's receive loop. Decoding, per-subject state and windows are stylecast_runtime
-// (SubjectTracker); this file does sockets, CURVE, scheduling, status and the log.
+// stylecast-node's receive loop. Per-subject state and windows are stylecast_runtime
+// (SubjectTracker), the messages in and out wire.hpp; this file does sockets, CURVE,
+// scheduling, status and the log.
 #include "node.hpp"
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "stylecast/transport/security.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
+#include "wire.hpp"
 
 namespace stylecast::node {
 namespace {
@@ -190,7 +192,7 @@ struct Node::Impl {
   }
 
   void publish_status(Clock::time_point now) {
-    msgs::NodeStatus st = tracker.status(now);
+    msgs::NodeStatus st = wire::status(tracker, now);
     st.mutable_header()->set_publisher_id(cfg.name);
     *st.mutable_start_time() = start_wall;
     if (security.authenticator) {
@@ -267,26 +269,34 @@ struct Node::Impl {
   void handle(const transport::Multipart& frames, Clock::time_point now) {
     auto decoded = transport::decode(frames, decode_options);
     if (!decoded) {
-      tracker.on_decode_failure(decoded.error(), now);
+      wire::feed(tracker, decoded.error(), now);
       return;
     }
     try {
-      tracker.on_envelope(*decoded, now);
+      wire::feed(tracker, *decoded, now);
     } catch (const std::exception& e) {  // a bug, not bad input: report, keep serving
       log.log(LogLevel::kError, "", "internal", std::string("internal error on a message: ") + e.what(), now);
     }
   }
 
   void publish_due_windows() {
-    for (auto& w : tracker.compute_due()) {
+    for (const auto& w : tracker.compute_due()) {
       const std::string topic = transport::prediction_topic(w.subject);
-      pub.stamp(topic, *w.window.mutable_header());
+      msgs::PredictedWindow window;
+      try {
+        window = wire::window(w);
+      } catch (const std::exception& e) {  // a bug, not bad input: report, keep serving
+        log.log(LogLevel::kError, w.subject, "internal", std::string("cannot write the window: ") + e.what(),
+                Clock::now());
+        continue;
+      }
+      pub.stamp(topic, *window.mutable_header());
       const auto done = Clock::now();
       const auto latency = std::max<Clock::duration>(done - w.last_receive, Clock::duration::zero());
-      *w.window.mutable_compute_latency() =
+      *window.mutable_compute_latency() =
           transport::to_duration(std::chrono::duration_cast<std::chrono::nanoseconds>(latency));
       try {
-        pub.publish(topic, w.window);
+        pub.publish(topic, window);
         tracker.record_published(w.subject, std::chrono::duration_cast<std::chrono::nanoseconds>(latency), done);
       } catch (const std::exception& e) {
         log.log(LogLevel::kError, w.subject, "publish", std::string("cannot publish: ") + e.what(), done);

@@ -8,12 +8,11 @@
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/kinematics/rotation.hpp"
-#include "stylecast/transport/time.hpp"
 
 namespace stylecast::runtime {
 namespace {
 
-std::string request_key(const msgs::Header& h) { return h.publisher_id() + "#" + std::to_string(h.sequence()); }
+std::string request_key(const Origin& o) { return o.publisher + "#" + std::to_string(o.sequence); }
 
 std::string hex_id(std::uint64_t id) {
   char buf[32];
@@ -21,13 +20,6 @@ std::string hex_id(std::uint64_t id) {
   return buf;
 }
 
-std::string reason_key(msgs::RejectReason reason) {
-  std::string name = msgs::RejectReason_Name(reason);
-  const std::string prefix = "REJECT_REASON_";
-  if (name.rfind(prefix, 0) == 0) name = name.substr(prefix.size());
-  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return name;
-}
 
 }  // namespace
 
@@ -72,7 +64,7 @@ SubjectState* SubjectTracker::subject(const std::string& id, Clock::time_point n
   if (it != subjects_.end()) return &it->second;
   if (subjects_.size() >= options_.max_subjects) {
     // One counter and one log key for every refused id: nothing here grows with the flood.
-    ReasonCount& c = unattributed_[msgs::REJECT_REASON_SUBJECT_LIMIT];
+    ReasonCount& c = unattributed_[RejectReason::kSubjectLimit];
     ++c.count;
     c.last_message = what + ": subject " + id + " refused, already tracking " +
                      std::to_string(subjects_.size()) + " subjects (the limit)";
@@ -91,34 +83,34 @@ SubjectState* SubjectTracker::subject(const std::string& id, Clock::time_point n
 }
 
 std::uint64_t SubjectTracker::subjects_refused() const {
-  auto it = unattributed_.find(msgs::REJECT_REASON_SUBJECT_LIMIT);
+  auto it = unattributed_.find(RejectReason::kSubjectLimit);
   return it == unattributed_.end() ? 0 : it->second.count;
 }
 
-bool SubjectTracker::hold_pose(SubjectState& s, const msgs::PoseFrame& msg) {
-  const std::size_t size = msg.ByteSizeLong();
+bool SubjectTracker::hold_pose(SubjectState& s, const PoseInput& input) {
+  const std::size_t size = input.wire_bytes;
   if (pending_bytes_ + size > options_.max_pending_bytes) return false;
-  s.pending_poses.push_back(msg);
+  s.pending_poses.push_back(input);
   s.pending_bytes += size;
   pending_bytes_ += size;
   return true;
 }
 
-bool SubjectTracker::hold_demo(SubjectState& s, const msgs::StyleDemo& msg) {
-  const std::size_t old_size = s.pending_demo ? s.pending_demo->ByteSizeLong() : 0;
-  const std::size_t size = msg.ByteSizeLong();
+bool SubjectTracker::hold_demo(SubjectState& s, const StyleInput& input) {
+  const std::size_t old_size = s.pending_demo ? s.pending_demo->wire_bytes : 0;
+  const std::size_t size = input.wire_bytes;
   if (pending_bytes_ - old_size + size > options_.max_pending_bytes) return false;
-  s.pending_demo = msg;
+  s.pending_demo = input;
   s.pending_bytes = s.pending_bytes - old_size + size;
   pending_bytes_ = pending_bytes_ - old_size + size;
   return true;
 }
 
-std::deque<msgs::PoseFrame> SubjectTracker::take_pending_poses(SubjectState& s) {
-  std::deque<msgs::PoseFrame> out;
+std::deque<PoseInput> SubjectTracker::take_pending_poses(SubjectState& s) {
+  std::deque<PoseInput> out;
   out.swap(s.pending_poses);
   std::size_t size = 0;
-  for (const auto& p : out) size += p.ByteSizeLong();
+  for (const auto& p : out) size += p.wire_bytes;
   s.pending_bytes -= size;
   pending_bytes_ -= size;
   return out;
@@ -134,11 +126,12 @@ void SubjectTracker::notice(const SubjectState& s, const std::string& key, const
   notices_.push_back(Notice{level, s.id, key, text});
 }
 
-void SubjectTracker::reject(SubjectState& s, msgs::RejectReason reason, const std::string& text) {
+void SubjectTracker::reject(SubjectState& s, RejectReason reason, const std::string& text) {
   ReasonCount& c = s.rejected[reason];
   ++c.count;
   c.last_message = text;
-  notice(s, reason_key(reason), "rejected (" + reason_key(reason) + "): " + text, Notice::Level::kWarning);
+  const std::string key(to_string(reason));
+  notice(s, key, "rejected (" + key + "): " + text, Notice::Level::kWarning);
 }
 
 std::vector<Notice> SubjectTracker::take_notices() {
@@ -155,7 +148,7 @@ void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
   s.frames_since_window = 0;
   s.windows_due = 0;
   s.frames_since_style_encode = 0;
-  if (s.style.source == msgs::STYLE_SOURCE_HISTORY) s.style.b.resize(0);
+  if (s.style.source == StyleSource::kHistory) s.style.b.resize(0);
   s.style_epoch = -1;
   if (had) {
     ++s.history_resets;
@@ -163,131 +156,130 @@ void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
   }
 }
 
-void SubjectTracker::on_peer_status(const msgs::NodeStatus& msg, Clock::time_point now) {
-  if (options_.shard_count < 2 || msg.shard_count() != options_.shard_count) return;
-  if (msg.shard_index() >= options_.shard_count || msg.shard_index() == options_.shard_index) return;
-  shard_heard_[msg.shard_index()] = now;
+void SubjectTracker::on_peer_status(const PeerStatus& peer, Clock::time_point now) {
+  if (options_.shard_count < 2 || peer.shard_count != options_.shard_count) return;
+  if (peer.shard_index >= options_.shard_count || peer.shard_index == options_.shard_index) return;
+  shard_heard_[peer.shard_index] = now;
 }
 
-void SubjectTracker::on_envelope(const transport::Envelope& envelope, Clock::time_point now) {
-  if (const auto* p = std::get_if<msgs::PoseFrame>(&envelope.message)) return on_pose(*p, now);
-  if (const auto* k = std::get_if<msgs::Skeleton>(&envelope.message)) return on_skeleton(*k, now);
-  if (const auto* d = std::get_if<msgs::StyleDemo>(&envelope.message)) return on_style(*d, now);
-  if (const auto* st = std::get_if<msgs::NodeStatus>(&envelope.message)) return on_peer_status(*st, now);
-}
-
-void SubjectTracker::on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now) {
-  const msgs::RejectReason reason = transport::to_reject_reason(failure.error);
-  const auto topic = transport::parse_topic(failure.topic);
-  if (topic && transport::is_subject_topic(topic->kind)) {
-    if (SubjectState* s = subject(topic->name, now, failure.topic)) reject(*s, reason, failure.message);
+void SubjectTracker::on_rejected(const std::string& subject_id, const std::string& where, const Rejection& rejection,
+                                 Clock::time_point now) {
+  if (!subject_id.empty()) {
+    if (SubjectState* s = subject(subject_id, now, where)) reject(*s, rejection.reason, rejection.message);
     return;
   }
-  ReasonCount& c = unattributed_[reason];
+  ReasonCount& c = unattributed_[rejection.reason];
   ++c.count;
-  c.last_message = failure.message;
-  notices_.push_back(Notice{Notice::Level::kWarning, "", reason_key(reason), "rejected: " + failure.message});
+  c.last_message = rejection.message;
+  notices_.push_back(
+      Notice{Notice::Level::kWarning, "", std::string(to_string(rejection.reason)), "rejected: " + rejection.message});
 }
 
-void SubjectTracker::on_skeleton(const msgs::Skeleton& msg, Clock::time_point now) {
-  SubjectState* found = subject(msg.header().subject_id(), now, "skeleton/" + msg.header().subject_id());
+void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now) {
+  SubjectState* found = subject(msg.origin.subject, now, "skeleton/" + msg.origin.subject);
   if (!found) return;
   SubjectState& s = *found;
   if (!s.seen_pose) s.last_activity = now;
-  const std::string key = request_key(msg.header());
-  if (s.skeleton && msg.header().publisher_id() == s.skeleton_publisher &&
-      msg.header().sequence() == s.skeleton_sequence && msg.stable_id() == s.layout.skeleton_id)
+  const std::string key = request_key(msg.origin);
+  if (s.skeleton && msg.origin.publisher == s.skeleton_publisher && msg.origin.sequence == s.skeleton_sequence &&
+      msg.stable_id == s.skeleton_id)
     return;  // latched re-send
-  if (key == s.rejected_skeleton_key && msg.stable_id() == s.rejected_skeleton_id) return;
+  if (key == s.rejected_skeleton_key && msg.stable_id == s.rejected_skeleton_id) return;
   const std::string source = "skeleton/" + s.id;
-  auto skeleton = transport::skeleton_from_msg(msg);
+  const auto& skeleton = msg.skeleton;
   if (!skeleton) {
-    reject(s, transport::to_reject_reason(skeleton.error().error), skeleton.error().message);
+    reject(s, skeleton.error().reason, skeleton.error().message);
     return;
   }
   std::string problem;
   try {
     predictor_.check_skeleton(*skeleton, source);
-    const double ft = msg.frame_time_s(), mft = predictor_.frame_time_s();
+    const double ft = msg.frame_time_s, mft = predictor_.frame_time_s();
     if (std::abs(ft - mft) > 0.02 * mft)
       problem = source + ": frame time " + std::to_string(ft) + " s, the model runs at " + std::to_string(mft) + " s";
   } catch (const InputError& e) {
     problem = e.what();
   }
   if (!problem.empty()) {
-    s.rejected_skeleton_id = msg.stable_id();
+    s.rejected_skeleton_id = msg.stable_id;
     s.rejected_skeleton_key = key;
-    reject(s, msgs::REJECT_REASON_SKELETON_MISMATCH, problem);
+    reject(s, RejectReason::kSkeletonMismatch, problem);
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
     return;
   }
-  const bool changed = !s.skeleton || s.layout.skeleton_id != msg.stable_id();
-  s.skeleton_publisher = msg.header().publisher_id();
-  s.skeleton_sequence = msg.header().sequence();
+  const bool changed = !s.skeleton || s.skeleton_id != msg.stable_id;
+  s.skeleton_publisher = msg.origin.publisher;
+  s.skeleton_sequence = msg.origin.sequence;
   if (changed) {
-    if (s.skeleton) reset_history(s, "new skeleton " + hex_id(msg.stable_id()));
-    s.layout = transport::PoseLayout::of(*skeleton);
-    s.skeleton = std::move(*skeleton);
+    if (s.skeleton) reset_history(s, "new skeleton " + hex_id(msg.stable_id));
+    s.skeleton = *skeleton;
+    s.skeleton_id = s.skeleton->stable_id();
+    s.joint_count = s.skeleton->joint_count();
     s.rejected_skeleton_id = 0;
     s.rejected_skeleton_key.clear();
-    notice(s, "skeleton", "skeleton " + hex_id(s.layout.skeleton_id) + " accepted (" +
-                              std::to_string(s.layout.joint_count) + " joints)");
+    notice(s, "skeleton", "skeleton " + hex_id(s.skeleton_id) + " accepted (" + std::to_string(s.joint_count) +
+                              " joints)");
   }
   if (!s.pending_poses.empty())
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
   if (s.pending_demo) {
-    msgs::StyleDemo pending = std::move(*s.pending_demo);
+    StyleInput pending = std::move(*s.pending_demo);
     s.pending_demo.reset();
-    const std::size_t size = pending.ByteSizeLong();
+    const std::size_t size = pending.wire_bytes;
     s.pending_bytes -= size;
     pending_bytes_ -= size;
     apply_style(s, pending);
   }
 }
 
-void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) {
-  SubjectState* found = subject(msg.header().subject_id(), now, "pose/" + msg.header().subject_id());
+void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
+  SubjectState* found = subject(msg.origin.subject, now, "pose/" + msg.origin.subject);
   if (!found) return;
   SubjectState& s = *found;
   s.last_activity = now;
   s.seen_pose = true;
-  const std::string where = "pose/" + s.id + " frame " + std::to_string(msg.frame_index());
+  const std::string where = "pose/" + s.id + " frame " + std::to_string(msg.frame_index);
   if (!s.skeleton && s.rejected_skeleton_id == 0) {  // the first skeleton is on its way
     if (!hold_pose(s, msg)) {
-      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
-             where + ": skeleton " + hex_id(msg.skeleton_id()) + " unknown, and the " +
+      reject(s, RejectReason::kUnknownSkeleton,
+             where + ": skeleton " + hex_id(msg.skeleton_id) + " unknown, and the " +
                  std::to_string(pending_bytes_) + " bytes held for skeletons are the node's limit");
       return;
     }
     if (s.pending_poses.size() <= options_.pending_frames) return;
-    const msgs::PoseFrame oldest = std::move(s.pending_poses.front());
+    const PoseInput oldest = std::move(s.pending_poses.front());
     s.pending_poses.pop_front();
-    const std::size_t size = oldest.ByteSizeLong();
+    const std::size_t size = oldest.wire_bytes;
     s.pending_bytes -= size;
     pending_bytes_ -= size;
-    reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
-           "pose/" + s.id + " frame " + std::to_string(oldest.frame_index()) + ": skeleton " +
-               hex_id(oldest.skeleton_id()) + " unknown (no skeleton/" + s.id + " accepted yet)");
+    reject(s, RejectReason::kUnknownSkeleton,
+           "pose/" + s.id + " frame " + std::to_string(oldest.frame_index) + ": skeleton " +
+               hex_id(oldest.skeleton_id) + " unknown (no skeleton/" + s.id + " accepted yet)");
     return;
   }
-  if (!s.skeleton || s.layout.skeleton_id != msg.skeleton_id()) {
-    if (s.rejected_skeleton_id != 0 && msg.skeleton_id() == s.rejected_skeleton_id)
-      reject(s, msgs::REJECT_REASON_SKELETON_MISMATCH, where + ": skeleton " + hex_id(msg.skeleton_id()) +
-                                                           " does not match the model");
+  if (!s.skeleton || s.skeleton_id != msg.skeleton_id) {
+    if (s.rejected_skeleton_id != 0 && msg.skeleton_id == s.rejected_skeleton_id)
+      reject(s, RejectReason::kSkeletonMismatch, where + ": skeleton " + hex_id(msg.skeleton_id) +
+                                                     " does not match the model");
     else
-      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
-             where + ": skeleton " + hex_id(msg.skeleton_id()) +
-                 (s.skeleton ? " is not the subject's skeleton " + hex_id(s.layout.skeleton_id)
+      reject(s, RejectReason::kUnknownSkeleton,
+             where + ": skeleton " + hex_id(msg.skeleton_id) +
+                 (s.skeleton ? " is not the subject's skeleton " + hex_id(s.skeleton_id)
                              : " unknown (no skeleton/" + s.id + " accepted yet)"));
     return;
   }
-  auto pose = transport::pose_from_msg(s.layout, msg);
+  const auto& pose = msg.pose;
   if (!pose) {
-    reject(s, transport::to_reject_reason(pose.error().error), where + ": " + pose.error().message);
+    reject(s, pose.error().reason, where + ": " + pose.error().message);
     return;
   }
-  const std::uint64_t index = msg.frame_index();
-  const std::uint64_t seq = msg.header().sequence();
+  if (static_cast<int>(msg.joint_count) != s.joint_count) {
+    reject(s, RejectReason::kSizeMismatch, where + ": joint_count " + std::to_string(msg.joint_count) +
+                                               ", the skeleton has " + std::to_string(s.joint_count) + " joints");
+    return;
+  }
+  const std::uint64_t index = msg.frame_index;
+  const std::uint64_t seq = msg.origin.sequence;
   std::optional<AcceptedFrame> last;
   if (s.last_frame_index) last = AcceptedFrame{*s.last_frame_index, s.last_sequence};
   const FrameOrder order = order_of_frame(last, index, seq, frame_rules_, !s.recent.empty());
@@ -296,10 +288,10 @@ void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) 
     case FrameVerdict::kNext:
       break;
     case FrameVerdict::kDuplicate:
-      reject(s, msgs::REJECT_REASON_DUPLICATE, where + ": frame index already accepted");
+      reject(s, RejectReason::kDuplicate, where + ": frame index already accepted");
       return;
     case FrameVerdict::kOutOfOrder:
-      reject(s, msgs::REJECT_REASON_OUT_OF_ORDER,
+      reject(s, RejectReason::kOutOfOrder,
              where + ": arrived after frame " + std::to_string(last->frame_index) + " (dropped)");
       return;
     case FrameVerdict::kRestart:
@@ -324,8 +316,8 @@ void SubjectTracker::on_pose(const msgs::PoseFrame& msg, Clock::time_point now) 
   s.last_frame_index = index;
   s.reported_last_index = index;
   s.last_sequence = seq;
-  s.last_publisher = msg.header().publisher_id();
-  s.last_capture_time = msg.header().capture_time();
+  s.last_publisher = msg.origin.publisher;
+  s.last_capture_time = msg.capture_time;
   s.last_receive = now;
   ++s.frames_in;
   accept_pose(s, *pose);
@@ -342,16 +334,16 @@ void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
   }
 }
 
-void SubjectTracker::on_style(const msgs::StyleDemo& msg, Clock::time_point now) {
-  SubjectState* found = subject(msg.header().subject_id(), now, "style/" + msg.header().subject_id());
+void SubjectTracker::on_style(const StyleInput& msg, Clock::time_point now) {
+  SubjectState* found = subject(msg.origin.subject, now, "style/" + msg.origin.subject);
   if (!found) return;
   SubjectState& s = *found;
   if (!s.seen_pose) s.last_activity = now;
-  const std::string key = request_key(msg.header());
+  const std::string key = request_key(msg.origin);
   if (key == s.style_request_key) return;  // latched re-send of the request acted on
-  if (msg.has_demonstration() && !s.skeleton) {
+  if (msg.request == StyleInput::Request::kDemonstration && !s.skeleton) {
     if (!hold_demo(s, msg))
-      reject(s, msgs::REJECT_REASON_UNKNOWN_SKELETON,
+      reject(s, RejectReason::kUnknownSkeleton,
              "style/" + s.id + " (" + key + "): demonstration before the subject's skeleton, and the " +
                  std::to_string(pending_bytes_) + " bytes held for skeletons are the node's limit");
     return;
@@ -359,28 +351,32 @@ void SubjectTracker::on_style(const msgs::StyleDemo& msg, Clock::time_point now)
   apply_style(s, msg);
 }
 
-void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
-  s.style_request_key = request_key(msg.header());
+void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
+  s.style_request_key = request_key(msg.origin);
   const std::string where = "style/" + s.id + " (" + s.style_request_key + ")";
   StyleInUse next;
-  next.request_publisher_id = msg.header().publisher_id();
-  next.request_sequence = msg.header().sequence();
-  if (msg.has_clear()) {
+  next.request_publisher_id = msg.origin.publisher;
+  next.request_sequence = msg.origin.sequence;
+  if (msg.request == StyleInput::Request::kClear) {
     next = StyleInUse{};
-  } else if (msg.has_demonstration()) {
-    const auto& clip = msg.demonstration();
-    if (clip.skeleton_id() != s.layout.skeleton_id) {
-      reject(s, msgs::REJECT_REASON_DEMO_SKELETON, where + ": demonstration of skeleton " + hex_id(clip.skeleton_id()) +
-                                                       ", the subject's is " + hex_id(s.layout.skeleton_id));
+  } else if (msg.request == StyleInput::Request::kDemonstration) {
+    if (msg.skeleton_id != s.skeleton_id) {
+      reject(s, RejectReason::kDemoSkeleton, where + ": demonstration of skeleton " + hex_id(msg.skeleton_id) +
+                                                 ", the subject's is " + hex_id(s.skeleton_id));
       return;
     }
-    auto poses = transport::clip_from_msg(s.layout, clip);
+    const auto& poses = msg.demonstration;
     if (!poses) {
-      reject(s, transport::to_reject_reason(poses.error().error), where + ": " + poses.error().message);
+      reject(s, poses.error().reason, where + ": " + poses.error().message);
+      return;
+    }
+    if (static_cast<int>(msg.joint_count) != s.joint_count) {
+      reject(s, RejectReason::kSizeMismatch, where + ": clip.joint_count " + std::to_string(msg.joint_count) +
+                                                 ", the skeleton has " + std::to_string(s.joint_count) + " joints");
       return;
     }
     if (poses->rows() < predictor_.demo_min()) {
-      reject(s, msgs::REJECT_REASON_DEMO_TOO_SHORT, where + ": demonstration has " + std::to_string(poses->rows()) +
+      reject(s, RejectReason::kDemoTooShort, where + ": demonstration has " + std::to_string(poses->rows()) +
                                                         " frames, the model needs at least " +
                                                         std::to_string(predictor_.demo_min()));
       return;
@@ -388,11 +384,11 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
     try {
       next.b = predictor_.encode_behavior(*poses);
     } catch (const std::exception& e) {
-      reject(s, msgs::REJECT_REASON_INCONSISTENT, where + ": " + e.what());
+      reject(s, RejectReason::kInconsistent, where + ": " + e.what());
       return;
     }
-    next.source = msgs::STYLE_SOURCE_DEMONSTRATION;
-    next.name = msg.style_name();
+    next.source = StyleSource::kDemonstration;
+    next.name = msg.style_name;
     if (adapter_ && poses->rows() >= adapter_->min_demo_frames()) {
       std::size_t adapted = 0;
       for (const auto& [id, other] : subjects_) adapted += other.style.adapted != nullptr && id != s.id;
@@ -413,26 +409,26 @@ void SubjectTracker::apply_style(SubjectState& s, const msgs::StyleDemo& msg) {
              Notice::Level::kWarning);
     }
   } else {
-    const Eigen::VectorXf* b = library_ ? library_->find(msg.preset()) : nullptr;
+    const Eigen::VectorXf* b = library_ ? library_->find(msg.preset) : nullptr;
     if (!b) {
-      reject(s, msgs::REJECT_REASON_UNKNOWN_PRESET, where + ": no preset named '" + msg.preset() + "'" +
-                                                        (library_ && library_->size() ? "" : " (no --style-library)"));
+      reject(s, RejectReason::kUnknownPreset, where + ": no preset named '" + msg.preset + "'" +
+                                                  (library_ && library_->size() ? "" : " (no --style-library)"));
       return;
     }
     next.b = *b;
-    next.source = msgs::STYLE_SOURCE_PRESET;
-    next.name = msg.preset();
+    next.source = StyleSource::kPreset;
+    next.name = msg.preset;
   }
   s.style = std::move(next);
   s.adapting = StyleInUse{};  // a newer request supersedes an adaptation in flight
   s.adapting_key.clear();
   s.frames_since_style_encode = 0;
-  notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) +
+  notice(s, "style", "style now " + std::string(to_string(s.style.source)) +
                          (s.style.name.empty() ? "" : " '" + s.style.name + "'") + " (" + where + ")");
 }
 
 void SubjectTracker::refresh_history_style(SubjectState& s) {
-  if (s.style.source != msgs::STYLE_SOURCE_HISTORY) return;
+  if (s.style.source != StyleSource::kHistory) return;
   const auto epoch = static_cast<std::int64_t>((*s.last_frame_index + s.style_phase) /
                                                static_cast<std::uint64_t>(options_.history_style_refresh));
   const bool stale = s.style.b.size() == 0 || epoch != s.style_epoch;
@@ -467,7 +463,7 @@ void SubjectTracker::apply_adaptations() {
     s.adapting = StyleInUse{};
     s.adapting_key.clear();
     if (!r.predictor) {
-      reject(s, msgs::REJECT_REASON_INCONSISTENT, where + ": adaptation failed: " + r.error);
+      reject(s, RejectReason::kInconsistent, where + ": adaptation failed: " + r.error);
       continue;
     }
     next.b = r.b;
@@ -479,7 +475,7 @@ void SubjectTracker::apply_adaptations() {
     ++adaptations_done_;
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
-    notice(s, "style", "style now " + msgs::StyleSource_Name(s.style.source) + " '" + s.style.name + "', adapted in " +
+    notice(s, "style", "style now " + std::string(to_string(s.style.source)) + " '" + s.style.name + "', adapted in " +
                            secs + " s, " + std::to_string(r.steps) + " steps (" + where + ")");
   }
 }
@@ -494,7 +490,7 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
     try {
       refresh_history_style(s);
     } catch (const std::exception& e) {
-      reject(s, msgs::REJECT_REASON_INCONSISTENT, "style from history: " + std::string(e.what()));
+      reject(s, RejectReason::kInconsistent, "style from history: " + std::string(e.what()));
       s.style.b = Eigen::VectorXf::Zero(predictor_.latent());
     }
     s.windows_skipped += static_cast<std::uint64_t>(s.windows_due - 1);
@@ -526,19 +522,17 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
         poses = predictor_.rollout(*s.policy, s.style.b, horizon_);
       ComputedWindow w;
       w.subject = s.id;
+      w.skeleton = &*s.skeleton;
+      w.poses = std::move(poses);
+      w.first_frame_index = *s.last_frame_index + 1;
+      w.frame_time_s = predictor_.frame_time_s();
+      w.capture_time = s.last_capture_time;
+      w.model_id = predictor_.model_id();
+      w.style = s.style;
       w.last_receive = s.last_receive;
-      const double ft = predictor_.frame_time_s();
-      w.window = transport::window_to_msg(*s.skeleton, poses, *s.last_frame_index + 1, ft);
-      w.window.mutable_header()->set_subject_id(s.id);
-      *w.window.mutable_header()->mutable_capture_time() = s.last_capture_time;
-      *w.window.mutable_first_frame_time() = transport::to_timestamp(
-          transport::to_system_time(s.last_capture_time) +
-          std::chrono::duration_cast<std::chrono::system_clock::duration>(std::chrono::duration<double>(ft)));
-      w.window.set_model_id(predictor_.model_id());
-      *w.window.mutable_style() = s.style.to_msg();
       out.push_back(std::move(w));
     } catch (const std::exception& e) {
-      reject(s, msgs::REJECT_REASON_INCONSISTENT, "prediction failed: " + std::string(e.what()));
+      reject(s, RejectReason::kInconsistent, "prediction failed: " + std::string(e.what()));
     }
   }
   return out;
@@ -565,7 +559,7 @@ std::vector<std::string> SubjectTracker::expire(Clock::time_point now) {
                  std::to_string(options_.subject_timeout.count()) + " ms",
              Notice::Level::kWarning);
       pending_bytes_ -= it->second.pending_bytes;
-      dropped_.push_back(it->second.to_msg(now));
+      dropped_.push_back(it->second.summary(now));
       while (dropped_.size() > options_.dropped_kept) dropped_.pop_front();
       ++subjects_dropped_;
       it = subjects_.erase(it);

@@ -1,7 +1,8 @@
 #pragma once
-// The node's per-subject MDP state and the rules that keep it, free of sockets: decoded
-// messages go in (with the time they were received), windows due for prediction and
-// counted rejections come out. Unit-testable with a fake Predictor.
+// The node's per-subject MDP state and the rules that keep it, free of sockets and of the wire:
+// inputs.hpp's skeletons, poses and style requests go in (with the time they were received),
+// windows due for prediction and counted rejections come out. The node's wire edge
+// (node/wire.hpp) converts messages to and from these. Unit-testable with a fake Predictor.
 //
 // Rules, per subject (pose/<s>, skeleton/<s>, style/<s> name the subject):
 //  - Skeleton: must match the model (Predictor::check_skeleton) and its frame time (2 %),
@@ -46,18 +47,12 @@
 #include <string_view>
 #include <vector>
 
-#include "stylecast/msgs/pose.pb.h"
-#include "stylecast/msgs/prediction.pb.h"
-#include "stylecast/msgs/skeleton.pb.h"
-#include "stylecast/msgs/status.pb.h"
-#include "stylecast/msgs/style.pb.h"
 #include "stylecast/runtime/frame_order.hpp"
+#include "stylecast/runtime/inputs.hpp"
 #include "stylecast/runtime/predictor.hpp"
 #include "stylecast/runtime/status_figures.hpp"
 #include "stylecast/runtime/style_adapter.hpp"
 #include "stylecast/runtime/style_library.hpp"
-#include "stylecast/transport/codec.hpp"
-#include "stylecast/transport/convert.hpp"
 
 namespace stylecast::runtime {
 
@@ -97,28 +92,13 @@ struct TrackerOptions {
 /// every machine, so that N nodes with --shard 0/N .. N-1/N serve each subject exactly once.
 std::uint32_t shard_of(std::string_view subject_id, std::uint32_t count);
 
-/// Where a subject's style comes from now.
-struct StyleInUse {
-  msgs::StyleSource source = msgs::STYLE_SOURCE_HISTORY;
-  std::string name;
-  std::string request_publisher_id;
-  std::uint64_t request_sequence = 0;
-  Eigen::VectorXf b;  ///< empty in HISTORY mode until first encoded
-  /// DEMONSTRATION adapted to by the StyleAdapter: the subject's own predictor (it shares the
-  /// node's encoder, so the subject's state stays valid) and how long adapting took.
-  std::shared_ptr<const Predictor> adapted;
-  double adapt_seconds = 0;
-  int adapt_steps = 0;
-
-  msgs::StyleState to_msg() const;
-};
-
 /// What is kept per subject.
 struct SubjectState {
   std::string id;
   // Skeleton
   std::optional<kinematics::Skeleton> skeleton;
-  transport::PoseLayout layout;
+  std::uint64_t skeleton_id = 0;  ///< the accepted skeleton's stable_id
+  int joint_count = 0;
   std::string skeleton_publisher;
   std::uint64_t skeleton_sequence = 0;
   std::uint64_t rejected_skeleton_id = 0;  ///< a skeleton rejected as not the model's
@@ -131,16 +111,16 @@ struct SubjectState {
   std::uint64_t reported_last_index = 0;
   std::uint64_t last_sequence = 0;
   std::string last_publisher;
-  google::protobuf::Timestamp last_capture_time;
+  std::chrono::system_clock::time_point last_capture_time{};
   Clock::time_point last_receive{};
   Clock::time_point last_activity{};
   bool seen_pose = false;
   // Style
   StyleInUse style;
   std::string style_request_key;  ///< publisher/sequence of the last StyleDemo acted on
-  std::optional<msgs::StyleDemo> pending_demo;  ///< waiting for the skeleton
-  std::deque<msgs::PoseFrame> pending_poses;    ///< waiting for the first skeleton
-  std::size_t pending_bytes = 0;  ///< serialized size of pending_poses and pending_demo
+  std::optional<StyleInput> pending_demo;  ///< waiting for the skeleton
+  std::deque<PoseInput> pending_poses;    ///< waiting for the first skeleton
+  std::size_t pending_bytes = 0;  ///< wire size of pending_poses and pending_demo
   StyleInUse adapting;  ///< the demonstration being adapted to (request_sequence 0: none)
   std::string adapting_key;  ///< its publisher/sequence
   long frames_since_style_encode = 0;
@@ -152,10 +132,11 @@ struct SubjectState {
   // Counters
   std::uint64_t frames_in = 0, windows_out = 0, gaps_bridged = 0, frames_bridged = 0, history_resets = 0,
                 windows_skipped = 0;
-  std::map<msgs::RejectReason, ReasonCount> rejected;
+  std::map<RejectReason, ReasonCount> rejected;
   LatencyWindow latency;
 
-  msgs::SubjectStatus to_msg(Clock::time_point now) const;
+  /// The counters and style as they stand, for the status.
+  SubjectSummary summary(Clock::time_point now) const;
 };
 
 /// Something the log should say: a rejection or a noteworthy event of one subject.
@@ -167,12 +148,24 @@ struct Notice {
   std::string text;
 };
 
-/// A window ready to publish (the header, compute_latency and style still to be stamped by
-/// the caller; style and model_id are set).
+/// A window ready to publish: the predicted poses and what the message says about them.
 struct ComputedWindow {
   std::string subject;
-  msgs::PredictedWindow window;
+  const kinematics::Skeleton* skeleton = nullptr;  ///< the subject's (valid until its next message)
+  kinematics::PoseSequence poses;                  ///< horizon x pose_dim, world frame
+  std::uint64_t first_frame_index = 0;             ///< the frame after the last observed one
+  double frame_time_s = 0;
+  std::chrono::system_clock::time_point capture_time{};  ///< of the last observed frame
+  std::string model_id;
+  StyleInUse style;
   Clock::time_point last_receive;  ///< receipt of the last observed frame (for compute_latency)
+};
+
+/// What a status says about the shard group (TrackerOptions::shard_count > 1).
+struct ShardReport {
+  std::uint32_t peer_shards_heard = 0;
+  std::uint64_t unserved_subject_count = 0;
+  std::vector<std::string> unserved_subjects;  ///< the first kMaxUnservedListed
 };
 
 class SubjectTracker {
@@ -185,16 +178,16 @@ class SubjectTracker {
   /// next window. `adapter` must outlive the tracker.
   void set_adapter(StyleAdapter* adapter) { adapter_ = adapter; }
 
-  void on_skeleton(const msgs::Skeleton& msg, Clock::time_point now);
-  void on_pose(const msgs::PoseFrame& msg, Clock::time_point now);
-  void on_style(const msgs::StyleDemo& msg, Clock::time_point now);
-  /// A message the codec rejected: counted on its subject when the topic names one.
-  void on_decode_failure(const transport::DecodeFailure& failure, Clock::time_point now);
+  void on_skeleton(const SkeletonInput& input, Clock::time_point now);
+  void on_pose(const PoseInput& input, Clock::time_point now);
+  void on_style(const StyleInput& input, Clock::time_point now);
+  /// A message that could not be decoded: counted on `subject` when the message named one
+  /// (`where` names the message, e.g. its topic), else unattributed.
+  void on_rejected(const std::string& subject, const std::string& where, const Rejection& rejection,
+                   Clock::time_point now);
   /// The status of another node: with sharding on, a peer of the same shard_count is heard
   /// (its shard counts as served); any other status is ignored.
-  void on_peer_status(const msgs::NodeStatus& msg, Clock::time_point now);
-  /// Dispatches a decoded envelope (predictions are ignored).
-  void on_envelope(const transport::Envelope& envelope, Clock::time_point now);
+  void on_peer_status(const PeerStatus& peer, Clock::time_point now);
 
   /// Drops subjects silent for longer than the timeout; returns their ids.
   std::vector<std::string> expire(Clock::time_point now);
@@ -212,8 +205,9 @@ class SubjectTracker {
 
   const std::map<std::string, SubjectState>& subjects() const { return subjects_; }
   const SubjectState* find(const std::string& subject) const;
-  const std::map<msgs::RejectReason, ReasonCount>& unattributed() const { return unattributed_; }
-  const std::deque<msgs::SubjectStatus>& dropped() const { return dropped_; }
+  const std::map<RejectReason, ReasonCount>& unattributed() const { return unattributed_; }
+  /// The final counters of the last dropped subjects (TrackerOptions::dropped_kept).
+  const std::deque<SubjectSummary>& dropped() const { return dropped_; }
   std::uint64_t subjects_dropped() const { return subjects_dropped_; }
   /// Messages not examined because they named a subject beyond max_subjects.
   std::uint64_t subjects_refused() const;
@@ -221,8 +215,16 @@ class SubjectTracker {
   std::uint64_t other_shard_messages() const { return other_shard_messages_; }
   /// Serialized bytes now held for skeletons (pending poses and demonstrations).
   std::size_t pending_bytes() const { return pending_bytes_; }
-  /// Status of everything (header left to the caller).
-  msgs::NodeStatus status(Clock::time_point now) const;
+  /// Compute latencies of every subject's recent windows.
+  const LatencyWindow& latency() const { return all_latency_; }
+  std::uint64_t adaptations_done() const { return adaptations_done_; }
+  std::uint64_t adaptations_refused() const { return adaptations_refused_; }
+  /// Subjects holding an adapted decoder now, and their memory.
+  std::uint32_t adapted_subjects() const;
+  std::size_t adapted_bytes() const;
+  std::string model_id() const;
+  /// The shard group as heard by `now`.
+  ShardReport shards(Clock::time_point now) const;
   /// Unserved subjects named in a status (all are counted).
   static constexpr std::size_t kMaxUnservedListed = 64;
 
@@ -235,15 +237,15 @@ class SubjectTracker {
   /// SUBJECT_LIMIT) when a new subject would exceed max_subjects. `what` names the message.
   SubjectState* subject(const std::string& id, Clock::time_point now, const std::string& what);
   /// Keeps a message for the subject's skeleton within max_pending_bytes; false when over it.
-  bool hold_pose(SubjectState& s, const msgs::PoseFrame& msg);
-  bool hold_demo(SubjectState& s, const msgs::StyleDemo& msg);
-  std::deque<msgs::PoseFrame> take_pending_poses(SubjectState& s);
-  void reject(SubjectState& s, msgs::RejectReason reason, const std::string& text);
+  bool hold_pose(SubjectState& s, const PoseInput& input);
+  bool hold_demo(SubjectState& s, const StyleInput& input);
+  std::deque<PoseInput> take_pending_poses(SubjectState& s);
+  void reject(SubjectState& s, RejectReason reason, const std::string& text);
   void notice(const SubjectState& s, const std::string& key, const std::string& text,
               Notice::Level level = Notice::Level::kInfo);
   void reset_history(SubjectState& s, const std::string& why);
   void accept_pose(SubjectState& s, const Eigen::VectorXd& pose);
-  void apply_style(SubjectState& s, const msgs::StyleDemo& msg);
+  void apply_style(SubjectState& s, const StyleInput& input);
   void refresh_history_style(SubjectState& s);
   /// Switches the subjects whose adaptation finished (compute_due, at a window boundary).
   void apply_adaptations();
@@ -257,8 +259,8 @@ class SubjectTracker {
   int stride_, horizon_;
   std::size_t keep_frames_;
   std::map<std::string, SubjectState> subjects_;
-  std::map<msgs::RejectReason, ReasonCount> unattributed_;
-  std::deque<msgs::SubjectStatus> dropped_;
+  std::map<RejectReason, ReasonCount> unattributed_;
+  std::deque<SubjectSummary> dropped_;
   std::uint64_t subjects_dropped_ = 0;
   std::uint64_t other_shard_messages_ = 0;
   // Subjects of the other shards, last seen (at most max_subjects, forgotten after the

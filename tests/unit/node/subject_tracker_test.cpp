@@ -6,6 +6,7 @@
 
 #include "fake_predictor.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
+#include "wire_tracker.hpp"
 #include "stylecast/transport/time.hpp"
 
 namespace stylecast::runtime {
@@ -14,6 +15,7 @@ namespace {
 using test::fake_skeleton;
 using test::FakePredictor;
 using test::FakeState;
+using test::WireTracker;
 using namespace std::chrono_literals;
 
 msgs::Skeleton skeleton_msg(const std::string& subject, std::uint64_t seq = 1,
@@ -55,7 +57,7 @@ msgs::StyleDemo demo_msg(const std::string& subject, std::uint64_t seq, int fram
 }
 
 std::uint64_t count(const SubjectState& s, msgs::RejectReason r) {
-  auto it = s.rejected.find(r);
+  auto it = s.rejected.find(static_cast<RejectReason>(r));
   return it == s.rejected.end() ? 0 : it->second.count;
 }
 
@@ -70,13 +72,13 @@ struct TrackerTest : ::testing::Test {
     return o;
   }
   // Feeds frames [first, last] in order, sequence = frame index.
-  void feed(SubjectTracker& sut, const std::string& subject, std::uint64_t first, std::uint64_t last) {
+  void feed(WireTracker& sut, const std::string& subject, std::uint64_t first, std::uint64_t last) {
     for (std::uint64_t f = first; f <= last; ++f) sut.on_pose(pose_msg(subject, f, f, static_cast<double>(f)), t0);
   }
 };
 
 TEST_F(TrackerTest, WindowEveryMFramesByDefaultWithFrameIndicesAndStyle) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 1);
   EXPECT_TRUE(sut.compute_due().empty());
@@ -95,7 +97,7 @@ TEST_F(TrackerTest, StrideOneGivesAWindowPerFrameAndHorizonRollsOut) {
   TrackerOptions o = options();
   o.stride = 1;
   o.horizon = 5;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   sut.on_skeleton(skeleton_msg("S1"), t0);
   for (std::uint64_t f = 1; f <= 4; ++f) {
     feed(sut, "S1", f, f);
@@ -108,7 +110,7 @@ TEST_F(TrackerTest, StrideOneGivesAWindowPerFrameAndHorizonRollsOut) {
 TEST_F(TrackerTest, FallingBehindComputesOnlyTheNewestWindowAndCountsSkipped) {
   TrackerOptions o = options();
   o.stride = 1;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 5);  // five frames queued before the loop computes
   auto w = sut.compute_due();
@@ -118,7 +120,7 @@ TEST_F(TrackerTest, FallingBehindComputesOnlyTheNewestWindowAndCountsSkipped) {
 }
 
 TEST_F(TrackerTest, DuplicateAndOutOfOrderFramesAreDroppedAndCounted) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 5);
   sut.on_pose(pose_msg("S1", 5, 5, 5), t0);  // duplicate
@@ -131,7 +133,7 @@ TEST_F(TrackerTest, DuplicateAndOutOfOrderFramesAreDroppedAndCounted) {
 }
 
 TEST_F(TrackerTest, ShortGapIsBridgedByInterpolation) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 2);
   sut.on_pose(pose_msg("S1", 5, 3, 5.0), t0);  // frames 3, 4 missing
@@ -147,7 +149,7 @@ TEST_F(TrackerTest, ShortGapIsBridgedByInterpolation) {
 }
 
 TEST_F(TrackerTest, LongGapResetsTheHistory) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 3);
   sut.on_pose(pose_msg("S1", 20, 4, 20.0), t0);
@@ -159,7 +161,7 @@ TEST_F(TrackerTest, LongGapResetsTheHistory) {
 }
 
 TEST_F(TrackerTest, PublisherRestartResetsTheHistory) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 10, 14);
   sut.on_pose(pose_msg("S1", 1, 1, 1.0), t0);  // sequence back to 1
@@ -170,7 +172,7 @@ TEST_F(TrackerTest, PublisherRestartResetsTheHistory) {
 }
 
 TEST_F(TrackerTest, ARestartWhoseFirstFrameRepeatsTheLastIndexIsARestartNotADuplicate) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 10, 14);
   sut.on_pose(pose_msg("S1", 14, 1, 0.0), t0);  // frame 14 again, but sequence 1: a new stream
@@ -182,7 +184,7 @@ TEST_F(TrackerTest, ARestartWhoseFirstFrameRepeatsTheLastIndexIsARestartNotADupl
 }
 
 TEST_F(TrackerTest, ARestartWithinTheRestartSpanWhoseSequenceOneWasLostIsARestart) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 40, 50);
   sut.on_pose(pose_msg("S1", 41, 2, 1.0), t0);  // sequence 1 (frame 40) lost; 9 frames back
@@ -202,7 +204,7 @@ TEST_F(TrackerTest, ARestartWithinTheRestartSpanWhoseSequenceOneWasLostIsARestar
 TEST_F(TrackerTest, PosesBeforeTheFirstSkeletonWaitForItAndAreReplayed) {
   TrackerOptions o = options();
   o.pending_frames = 3;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   feed(sut, "S1", 1, 4);  // one more than kept
   EXPECT_EQ(count(*sut.find("S1"), msgs::REJECT_REASON_UNKNOWN_SKELETON), 1u);
   EXPECT_EQ(sut.find("S1")->frames_in, 0u);
@@ -212,7 +214,7 @@ TEST_F(TrackerTest, PosesBeforeTheFirstSkeletonWaitForItAndAreReplayed) {
 }
 
 TEST_F(TrackerTest, PosesOfAnotherOrAWrongSkeletonAreRejectedWithReasons) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   sut.on_pose(pose_msg("S1", 1, 1, 1.0, fake_skeleton(11.0)), t0);
   EXPECT_EQ(count(*sut.find("S1"), msgs::REJECT_REASON_UNKNOWN_SKELETON), 1u);
@@ -223,13 +225,13 @@ TEST_F(TrackerTest, PosesOfAnotherOrAWrongSkeletonAreRejectedWithReasons) {
   sut.on_pose(pose_msg("S2", 1, 1, 1.0, other), t0);
   const SubjectState& s2 = *sut.find("S2");
   EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 2u);
-  EXPECT_NE(s2.rejected.at(msgs::REJECT_REASON_SKELETON_MISMATCH).last_message.find("does not match"),
+  EXPECT_NE(s2.rejected.at(RejectReason::kSkeletonMismatch).last_message.find("does not match"),
             std::string::npos);
   EXPECT_EQ(s2.frames_in, 0u);
 }
 
 TEST_F(TrackerTest, WrongValueCountAndDecodeFailuresAreCountedOnTheSubject) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   msgs::PoseFrame bad = pose_msg("S1", 1, 1, 1.0);
   bad.add_rotations_wxyz(1.0);  // 4 J + 1 values
@@ -239,12 +241,12 @@ TEST_F(TrackerTest, WrongValueCountAndDecodeFailuresAreCountedOnTheSubject) {
   const SubjectState& s = *sut.find("S1");
   EXPECT_EQ(count(s, msgs::REJECT_REASON_SIZE_MISMATCH), 1u);
   EXPECT_EQ(count(s, msgs::REJECT_REASON_NON_FINITE), 1u);
-  EXPECT_EQ(sut.unattributed().at(msgs::REJECT_REASON_BAD_TOPIC).count, 1u);
+  EXPECT_EQ(sut.unattributed().at(RejectReason::kBadTopic).count, 1u);
   EXPECT_FALSE(sut.take_notices().empty());
 }
 
 TEST_F(TrackerTest, ABadSubjectDoesNotDisturbTheOthers) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("good"), t0);
   sut.on_skeleton(skeleton_msg("bad"), t0);
   for (std::uint64_t f = 1; f <= 4; ++f) {
@@ -261,7 +263,7 @@ TEST_F(TrackerTest, ABadSubjectDoesNotDisturbTheOthers) {
 }
 
 TEST_F(TrackerTest, DemonstrationSwitchesStyleFromTheNextWindowAndClearReturns) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 2);
   auto w = sut.compute_due();
@@ -272,7 +274,7 @@ TEST_F(TrackerTest, DemonstrationSwitchesStyleFromTheNextWindowAndClearReturns) 
   const int encodes = predictor.encodes;
   sut.on_style(demo_msg("S1", 1, 3, 100.0), t0);  // re-sent: encoded once only
   EXPECT_EQ(predictor.encodes, encodes);
-  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_DEMONSTRATION);
+  EXPECT_EQ(sut.find("S1")->style.source, StyleSource::kDemonstration);
   feed(sut, "S1", 3, 4);
   w = sut.compute_due();
   ASSERT_EQ(w.size(), 1u);
@@ -297,7 +299,7 @@ TEST_F(TrackerTest, DemonstrationSwitchesStyleFromTheNextWindowAndClearReturns) 
 
 TEST_F(TrackerTest, BadDemonstrationsAndUnknownPresetsAreRejectedAndTheStyleKept) {
   library.add("elderly", Eigen::VectorXf::Constant(1, 7.0f));
-  SubjectTracker sut(predictor, options(), &library);
+  WireTracker sut(predictor, options(), &library);
   sut.on_skeleton(skeleton_msg("S1"), t0);
   sut.on_style(demo_msg("S1", 1, 2, 5.0), t0);  // 2 frames < demo_min 3
   msgs::StyleDemo preset;
@@ -311,12 +313,12 @@ TEST_F(TrackerTest, BadDemonstrationsAndUnknownPresetsAreRejectedAndTheStyleKept
   EXPECT_EQ(count(s, msgs::REJECT_REASON_DEMO_TOO_SHORT), 1u);
   EXPECT_EQ(count(s, msgs::REJECT_REASON_UNKNOWN_PRESET), 1u);
   EXPECT_EQ(count(s, msgs::REJECT_REASON_DEMO_SKELETON), 1u);
-  EXPECT_EQ(s.style.source, msgs::STYLE_SOURCE_HISTORY);
+  EXPECT_EQ(s.style.source, StyleSource::kHistory);
 
   preset.mutable_header()->set_sequence(4);
   preset.set_preset("elderly");
   sut.on_style(preset, t0);
-  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_PRESET);
+  EXPECT_EQ(sut.find("S1")->style.source, StyleSource::kPreset);
   feed(sut, "S1", 1, 2);
   auto w = sut.compute_due();
   ASSERT_EQ(w.size(), 1u);
@@ -325,15 +327,15 @@ TEST_F(TrackerTest, BadDemonstrationsAndUnknownPresetsAreRejectedAndTheStyleKept
 }
 
 TEST_F(TrackerTest, DemonstrationBeforeTheSkeletonWaitsForIt) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_style(demo_msg("S1", 1, 3, 3.0), t0);
-  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_HISTORY);
+  EXPECT_EQ(sut.find("S1")->style.source, StyleSource::kHistory);
   sut.on_skeleton(skeleton_msg("S1"), t0);
-  EXPECT_EQ(sut.find("S1")->style.source, msgs::STYLE_SOURCE_DEMONSTRATION);
+  EXPECT_EQ(sut.find("S1")->style.source, StyleSource::kDemonstration);
 }
 
 TEST_F(TrackerTest, SilentSubjectIsDroppedAndReported) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   sut.on_skeleton(skeleton_msg("S2"), t0);
   feed(sut, "S1", 1, 2);
@@ -355,7 +357,7 @@ TEST_F(TrackerTest, SilentSubjectIsDroppedAndReported) {
 }
 
 TEST_F(TrackerTest, StatusCarriesCountersAndLatency) {
-  SubjectTracker sut(predictor, options());
+  WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);
   feed(sut, "S1", 1, 2);
   for (auto& w : sut.compute_due()) sut.record_published(w.subject, std::chrono::microseconds(300), t0);
@@ -375,7 +377,7 @@ TEST_F(TrackerTest, AnotherShardsSubjectsAreUnservedUntilTheirNodeIsHeardAndAfte
   o.shard_index = 0;
   o.shard_count = 2;
   o.shard_peer_timeout = 500ms;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   std::vector<std::string> mine, theirs;
   for (int i = 0; mine.size() < 2 || theirs.size() < 3; ++i) {
     const std::string id = "person-" + std::to_string(i);

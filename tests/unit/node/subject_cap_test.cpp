@@ -1,7 +1,7 @@
 // What a flood of attacker-chosen names and payloads may cost the node: the subject cap
 // (max_subjects, overflow counted SUBJECT_LIMIT, one log key), the shared budget of messages
 // held for a skeleton (max_pending_bytes), and the log's bounded (subject, reason) keys.
-// No sockets: messages go straight into SubjectTracker, as the node's receive loop does.
+// No sockets: messages go through the wire edge into SubjectTracker, as the node's receive loop does.
 #include <gtest/gtest.h>
 
 #include <set>
@@ -9,11 +9,13 @@
 #include "fake_predictor.hpp"
 #include "stylecast/runtime/log.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
+#include "wire_tracker.hpp"
 
 namespace stylecast::runtime {
 namespace {
 
 using namespace std::chrono_literals;
+using test::WireTracker;
 
 /// Fills the header the way a publisher "sim" would. A fixed capture time: messages of the
 /// same shape then have the same size, which the byte-budget tests count in.
@@ -48,15 +50,15 @@ msgs::StyleDemo demo_of(const std::string& subject, int frames) {
   return from_sim(d, subject, 1);
 }
 
-std::uint64_t unattributed(const SubjectTracker& t, msgs::RejectReason reason) {
-  auto it = t.unattributed().find(reason);
+std::uint64_t unattributed(const WireTracker& t, msgs::RejectReason reason) {
+  auto it = t.unattributed().find(static_cast<RejectReason>(reason));
   return it == t.unattributed().end() ? 0 : it->second.count;
 }
 
-std::uint64_t rejected(const SubjectTracker& t, const std::string& subject, msgs::RejectReason reason) {
+std::uint64_t rejected(const WireTracker& t, const std::string& subject, msgs::RejectReason reason) {
   const SubjectState* s = t.find(subject);
   if (!s) return 0;
-  auto it = s->rejected.find(reason);
+  auto it = s->rejected.find(static_cast<RejectReason>(reason));
   return it == s->rejected.end() ? 0 : it->second.count;
 }
 
@@ -68,7 +70,7 @@ struct SubjectCapTest : ::testing::Test {
 TEST_F(SubjectCapTest, SubjectsBeyondTheCapAreRefusedCountedOnceEachAndLoggedUnderOneKey) {
   TrackerOptions o;
   o.max_subjects = 4;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   sut.on_skeleton(skeleton_of("real"), t0);
   sut.on_pose(frame_of("real", 1), t0);
   sut.take_notices();
@@ -87,7 +89,7 @@ TEST_F(SubjectCapTest, SubjectsBeyondTheCapAreRefusedCountedOnceEachAndLoggedUnd
   // The first three flood ids took the free slots (their 4 messages each are theirs).
   EXPECT_EQ(sut.subjects_refused(), sent - 3 * 4);
   EXPECT_EQ(unattributed(sut, msgs::REJECT_REASON_SUBJECT_LIMIT), sut.subjects_refused());
-  EXPECT_NE(sut.unattributed().at(msgs::REJECT_REASON_SUBJECT_LIMIT).last_message.find("flood4999"),
+  EXPECT_NE(sut.unattributed().at(RejectReason::kSubjectLimit).last_message.find("flood4999"),
             std::string::npos);
   EXPECT_EQ(sut.find("flood4999"), nullptr);
 
@@ -125,7 +127,7 @@ TEST_F(SubjectCapTest, ASlotFreedByTheTimeoutTakesTheNextNewSubject) {
   TrackerOptions o;
   o.max_subjects = 2;
   o.subject_timeout = 1000ms;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   sut.on_skeleton(skeleton_of("a"), t0);
   sut.on_skeleton(skeleton_of("b"), t0);
   sut.on_skeleton(skeleton_of("c"), t0);
@@ -146,7 +148,7 @@ TEST_F(SubjectCapTest, FramesHeldForSkeletonsShareOneByteBudget) {
   o.pending_frames = 64;
   o.max_pending_bytes = 10 * frame_bytes;  // ten frames, whoever they belong to
   o.subject_timeout = 1000ms;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   for (int s = 0; s < 5; ++s)
     for (std::uint64_t f = 1; f <= 4; ++f) sut.on_pose(frame_of("s" + std::to_string(s), f), t0);
   EXPECT_LE(sut.pending_bytes(), o.max_pending_bytes);
@@ -157,7 +159,7 @@ TEST_F(SubjectCapTest, FramesHeldForSkeletonsShareOneByteBudget) {
   }
   EXPECT_EQ(held, 10u);
   EXPECT_EQ(refused, 10u);
-  EXPECT_NE(sut.find("s4")->rejected.at(msgs::REJECT_REASON_UNKNOWN_SKELETON).last_message.find("limit"),
+  EXPECT_NE(sut.find("s4")->rejected.at(RejectReason::kUnknownSkeleton).last_message.find("limit"),
             std::string::npos);
 
   // The skeleton replays what was held and gives the bytes back; so does the timeout.
@@ -176,7 +178,7 @@ TEST_F(SubjectCapTest, DemonstrationsHeldForSkeletonsCountAgainstTheSameBudget) 
   const std::size_t demo_bytes = demo_of("x", 50).ByteSizeLong();
   TrackerOptions o;
   o.max_pending_bytes = 2 * demo_bytes + demo_bytes / 2;
-  SubjectTracker sut(predictor, o);
+  WireTracker sut(predictor, o);
   sut.on_style(demo_of("a", 50), t0);
   sut.on_style(demo_of("b", 50), t0);
   sut.on_style(demo_of("c", 50), t0);  // no room
@@ -190,7 +192,7 @@ TEST_F(SubjectCapTest, DemonstrationsHeldForSkeletonsCountAgainstTheSameBudget) 
   sut.on_style(newer, t0);
   EXPECT_EQ(sut.pending_bytes(), 2 * demo_bytes);
   sut.on_skeleton(skeleton_of("a"), t0);  // applies it
-  EXPECT_EQ(sut.find("a")->style.source, msgs::STYLE_SOURCE_DEMONSTRATION);
+  EXPECT_EQ(sut.find("a")->style.source, StyleSource::kDemonstration);
   EXPECT_EQ(sut.pending_bytes(), demo_bytes);
 }
 
