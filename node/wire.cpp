@@ -46,6 +46,13 @@ runtime::Rejection rejection_of(const transport::DecodeFailure& failure) {
   return {static_cast<runtime::RejectReason>(transport::to_reject_reason(failure.error)), failure.message};
 }
 
+/// A decode result in the runtime's terms.
+template <typename T>
+Result<T, runtime::Rejection> input_of(Result<T, transport::DecodeFailure>&& decoded) {
+  if (decoded) return std::move(*decoded);
+  return Failure{rejection_of(decoded.error())};
+}
+
 std::chrono::system_clock::time_point system_time(const google::protobuf::Timestamp& t) {
   return transport::is_valid(t) ? transport::to_system_time(t) : std::chrono::system_clock::time_point{};
 }
@@ -67,11 +74,7 @@ runtime::SkeletonInput skeleton_input(const msgs::Skeleton& msg) {
   in.origin = origin_of(msg.header());
   in.stable_id = msg.stable_id();
   in.frame_time_s = msg.frame_time_s();
-  auto skeleton = transport::skeleton_from_msg(msg);
-  if (skeleton)
-    in.skeleton = std::move(*skeleton);
-  else
-    in.skeleton = Failure{rejection_of(skeleton.error())};
+  in.skeleton = input_of(transport::skeleton_from_msg(msg));
   return in;
 }
 
@@ -82,11 +85,7 @@ runtime::PoseInput pose_input(const msgs::PoseFrame& msg) {
   in.skeleton_id = msg.skeleton_id();
   in.joint_count = msg.joint_count();
   // Decoded against the frame's own declaration: the subject's skeleton is the tracker's to check.
-  auto pose = transport::pose_from_msg({msg.skeleton_id(), static_cast<int>(msg.joint_count())}, msg);
-  if (pose)
-    in.pose = std::move(*pose);
-  else
-    in.pose = Failure{rejection_of(pose.error())};
+  in.pose = input_of(transport::pose_from_msg({msg.skeleton_id(), static_cast<int>(msg.joint_count())}, msg));
   in.capture_time = system_time(msg.header().capture_time());
   in.wire_bytes = msg.ByteSizeLong();
   return in;
@@ -103,11 +102,8 @@ runtime::StyleInput style_input(const msgs::StyleDemo& msg) {
     const msgs::PoseClip& clip = msg.demonstration();
     in.skeleton_id = clip.skeleton_id();
     in.joint_count = clip.joint_count();
-    auto poses = transport::clip_from_msg({clip.skeleton_id(), static_cast<int>(clip.joint_count())}, clip);
-    if (poses)
-      in.demonstration = std::move(*poses);
-    else
-      in.demonstration = Failure{rejection_of(poses.error())};
+    in.demonstration =
+        input_of(transport::clip_from_msg({clip.skeleton_id(), static_cast<int>(clip.joint_count())}, clip));
   } else {
     in.request = runtime::StyleInput::Request::kPreset;  // no request at all: an unnamed preset
     in.preset = msg.preset();

@@ -1,30 +1,40 @@
 #include "stylecast/runtime/inputs.hpp"
 
+#include <utility>
+
 namespace stylecast::runtime {
 
+namespace {
+
+// The log keys: status.proto's names without their REJECT_REASON_ prefix, lower-cased.
+constexpr std::pair<RejectReason, std::string_view> kReasonNames[] = {
+    {RejectReason::kUnspecified, "unspecified"},
+    {RejectReason::kFrameCount, "frame_count"},
+    {RejectReason::kBadTopic, "bad_topic"},
+    {RejectReason::kUnknownType, "unknown_type"},
+    {RejectReason::kWrongType, "wrong_type"},
+    {RejectReason::kOversize, "oversize"},
+    {RejectReason::kUnparsable, "unparsable"},
+    {RejectReason::kMissingField, "missing_field"},
+    {RejectReason::kSizeMismatch, "size_mismatch"},
+    {RejectReason::kNonFinite, "non_finite"},
+    {RejectReason::kOutOfRange, "out_of_range"},
+    {RejectReason::kInconsistent, "inconsistent"},
+    {RejectReason::kUnknownSkeleton, "unknown_skeleton"},
+    {RejectReason::kOutOfOrder, "out_of_order"},
+    {RejectReason::kUnknownPreset, "unknown_preset"},
+    {RejectReason::kSkeletonMismatch, "skeleton_mismatch"},
+    {RejectReason::kDuplicate, "duplicate"},
+    {RejectReason::kDemoTooShort, "demo_too_short"},
+    {RejectReason::kDemoSkeleton, "demo_skeleton"},
+    {RejectReason::kSubjectLimit, "subject_limit"},
+};
+
+}  // namespace
+
 std::string_view to_string(RejectReason reason) {
-  switch (reason) {
-    case RejectReason::kUnspecified: return "unspecified";
-    case RejectReason::kFrameCount: return "frame_count";
-    case RejectReason::kBadTopic: return "bad_topic";
-    case RejectReason::kUnknownType: return "unknown_type";
-    case RejectReason::kWrongType: return "wrong_type";
-    case RejectReason::kOversize: return "oversize";
-    case RejectReason::kUnparsable: return "unparsable";
-    case RejectReason::kMissingField: return "missing_field";
-    case RejectReason::kSizeMismatch: return "size_mismatch";
-    case RejectReason::kNonFinite: return "non_finite";
-    case RejectReason::kOutOfRange: return "out_of_range";
-    case RejectReason::kInconsistent: return "inconsistent";
-    case RejectReason::kUnknownSkeleton: return "unknown_skeleton";
-    case RejectReason::kOutOfOrder: return "out_of_order";
-    case RejectReason::kUnknownPreset: return "unknown_preset";
-    case RejectReason::kSkeletonMismatch: return "skeleton_mismatch";
-    case RejectReason::kDuplicate: return "duplicate";
-    case RejectReason::kDemoTooShort: return "demo_too_short";
-    case RejectReason::kDemoSkeleton: return "demo_skeleton";
-    case RejectReason::kSubjectLimit: return "subject_limit";
-  }
+  for (const auto& [r, name] : kReasonNames)
+    if (r == reason) return name;
   return "unspecified";
 }
 

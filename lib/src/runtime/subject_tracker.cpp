@@ -134,6 +134,21 @@ void SubjectTracker::reject(SubjectState& s, RejectReason reason, const std::str
   notice(s, key, "rejected (" + key + "): " + text, Notice::Level::kWarning);
 }
 
+template <typename T>
+bool SubjectTracker::readable(SubjectState& s, const Result<T, Rejection>& values, std::uint32_t joint_count,
+                              const std::string& where, const char* field) {
+  if (!values) {
+    reject(s, values.error().reason, where + ": " + values.error().message);
+    return false;
+  }
+  if (static_cast<int>(joint_count) != s.joint_count) {
+    reject(s, RejectReason::kSizeMismatch, where + ": " + field + " " + std::to_string(joint_count) +
+                                               ", the skeleton has " + std::to_string(s.joint_count) + " joints");
+    return false;
+  }
+  return true;
+}
+
 std::vector<Notice> SubjectTracker::take_notices() {
   std::vector<Notice> out;
   out.swap(notices_);
@@ -269,15 +284,7 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
     return;
   }
   const auto& pose = msg.pose;
-  if (!pose) {
-    reject(s, pose.error().reason, where + ": " + pose.error().message);
-    return;
-  }
-  if (static_cast<int>(msg.joint_count) != s.joint_count) {
-    reject(s, RejectReason::kSizeMismatch, where + ": joint_count " + std::to_string(msg.joint_count) +
-                                               ", the skeleton has " + std::to_string(s.joint_count) + " joints");
-    return;
-  }
+  if (!readable(s, pose, msg.joint_count, where, "joint_count")) return;
   const std::uint64_t index = msg.frame_index;
   const std::uint64_t seq = msg.origin.sequence;
   std::optional<AcceptedFrame> last;
@@ -366,15 +373,7 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
       return;
     }
     const auto& poses = msg.demonstration;
-    if (!poses) {
-      reject(s, poses.error().reason, where + ": " + poses.error().message);
-      return;
-    }
-    if (static_cast<int>(msg.joint_count) != s.joint_count) {
-      reject(s, RejectReason::kSizeMismatch, where + ": clip.joint_count " + std::to_string(msg.joint_count) +
-                                                 ", the skeleton has " + std::to_string(s.joint_count) + " joints");
-      return;
-    }
+    if (!readable(s, poses, msg.joint_count, where, "clip.joint_count")) return;
     if (poses->rows() < predictor_.demo_min()) {
       reject(s, RejectReason::kDemoTooShort, where + ": demonstration has " + std::to_string(poses->rows()) +
                                                         " frames, the model needs at least " +

@@ -241,6 +241,11 @@ class SubjectTracker {
   bool hold_demo(SubjectState& s, const StyleInput& input);
   std::deque<PoseInput> take_pending_poses(SubjectState& s);
   void reject(SubjectState& s, RejectReason reason, const std::string& text);
+  /// True for decoded values of the subject's joint count; otherwise rejected (with their own
+  /// reason, or SIZE_MISMATCH naming the message `where` and its joint-count `field`).
+  template <typename T>
+  bool readable(SubjectState& s, const Result<T, Rejection>& values, std::uint32_t joint_count,
+                const std::string& where, const char* field);
   void notice(const SubjectState& s, const std::string& key, const std::string& text,
               Notice::Level level = Notice::Level::kInfo);
   void reset_history(SubjectState& s, const std::string& why);
