@@ -37,6 +37,7 @@
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
+#include "stylecast/common/error.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "wire.hpp"
@@ -202,7 +203,7 @@ std::string read_endpoint(const fs::path& file, std::chrono::seconds timeout) {
     if (is >> e && !e.empty()) return e;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  throw std::runtime_error("no endpoint in " + file.string());
+  throw InputError(file.string(), "no endpoint written within the timeout (did the process start?)");
 }
 
 void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& take, double seconds,
