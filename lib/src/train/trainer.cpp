@@ -496,6 +496,11 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
 
   // The shipped model: the best validation checkpoint, with the run's summary.
   {
+    if (!std::filesystem::exists(out_dir / "model.json"))
+      throw InputError(out_dir.string(),
+                       "holds no best model: the best validation step (" + std::to_string(st.best_step) +
+                           ") was written to the --out of the run that reached it (the checkpoint in " +
+                           ckpt_dir.string() + " is saved; resume with that --out)");
     auto best = MotionModel::load(out_dir);
     json summary = json::parse(best.info().training_json);
     summary["steps_done"] = st.step;
