@@ -42,8 +42,12 @@ stylecast_area(stylecast_model DIRS model DEPS stylecast_data
 # StyleClassifier (lib/src/model/internal). No other area links it.
 add_library(stylecast_model_internal INTERFACE)
 target_include_directories(stylecast_model_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/model/internal)
+# Gloo: data-parallel training (train/data_parallel.cpp) through libtorch's c10d process group,
+# whose symbols are in libtorch; Debian's libgloo-dev gives its headers and library.
+find_library(GLOO_LIBRARY gloo REQUIRED)
 stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval
-               PRIVATE_DEPS stylecast_model_internal ${TORCH_LIBRARIES} yaml-cpp nlohmann_json::nlohmann_json)
+               PRIVATE_DEPS stylecast_model_internal ${TORCH_LIBRARIES} ${GLOO_LIBRARY} yaml-cpp
+                            nlohmann_json::nlohmann_json)
 # The node's runtime: per-subject MDP state, the Predictor seam (libtorch or Eigen), styles, log;
 # free of the wire (node/wire.hpp converts messages).
 # runtime/eigen_policy.cpp has Eigen route its float matrix products to BLAS (EIGEN_USE_BLAS):

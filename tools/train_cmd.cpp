@@ -1,5 +1,6 @@
 // stylecast train --config FILE.yaml [--out DIR] [--resume]
 // stylecast train-classifier --data DIR --out DIR
+#include <cmath>
 #include <iostream>
 
 #include "commands.hpp"
@@ -14,12 +15,18 @@ void add_train_commands(CLI::App& app) {
                                  "Train a motion model (behavior encoder + policy) from a YAML configuration.\n"
                                  "Writes the best model by validation loss (model.json, weights.pt) and\n"
                                  "train_log.csv to --out; Ctrl-C saves a checkpoint, --resume continues it.\n"
-                                 "Exit codes: 0 finished or stopped at max_minutes, 1 bad input, 130 Ctrl-C.");
+                                 "With --world-size N, N processes (--rank 0 .. N-1, one --master) train one\n"
+                                 "model together: gradients averaged over them (Gloo); rank 0 validates,\n"
+                                 "checkpoints and writes the model.\n"
+                                 "Exit codes: 0 finished or stopped at max_minutes, 1 bad input or a rank lost,\n"
+                                 "130 Ctrl-C (on any rank).");
   struct Args {
     std::string config, out;
     bool resume = false;
     int steps = 0, threads = 0;
     double max_minutes = -1;
+    train::DistributedOptions distributed;
+    double dist_timeout_s = 120;
   };
   auto args = std::make_shared<Args>();
   cmd->add_option("--config", args->config, "YAML configuration (see configs/README.md)")->required();
@@ -28,6 +35,21 @@ void add_train_commands(CLI::App& app) {
   cmd->add_option("--steps", args->steps, "override train.steps");
   cmd->add_option("--threads", args->threads, "override train.threads");
   cmd->add_option("--max-minutes", args->max_minutes, "override train.max_minutes");
+  const std::string parallel = "Data parallel (README: Scaling out)";
+  cmd->add_option("--world-size", args->distributed.world_size,
+                  "processes training together, each on 1/N of every batch (default 1)")
+      ->check(CLI::Range(1, 1024))
+      ->group(parallel);
+  cmd->add_option("--rank", args->distributed.rank, "this process's rank, 0 .. N-1; rank 0 writes the model")
+      ->check(CLI::NonNegativeNumber)
+      ->group(parallel);
+  cmd->add_option("--master", args->distributed.master,
+                  "HOST:PORT where rank 0 serves the rendezvous (default 127.0.0.1:29500)")
+      ->group(parallel);
+  cmd->add_option("--dist-timeout", args->dist_timeout_s,
+                  "seconds to wait for the other ranks, at the start and in any one exchange (default 120)")
+      ->check(CLI::PositiveNumber)
+      ->group(parallel);
   cmd->callback([args] {
     auto config = train::load_config(args->config);
     if (args->steps > 0) config.train.steps = args->steps;
@@ -40,8 +62,11 @@ void add_train_commands(CLI::App& app) {
     train::TrainOptions options;
     options.resume = args->resume;
     options.progress = &std::cerr;
+    options.distributed = args->distributed;
+    options.distributed.timeout = std::chrono::seconds(static_cast<long>(std::ceil(args->dist_timeout_s)));
     const auto result = train::train(config, data, out, options);
-    if (result.stop_reason.rfind("interrupted", 0) == 0) throw ExitRequest{130};
+    if (result.stop_reason.rfind("interrupted", 0) == 0 || result.stop_reason == "stopped by another rank")
+      throw ExitRequest{130};
   });
 
   auto* cls = app.add_subcommand(

@@ -13,9 +13,9 @@ struct CommandResult {
   std::string output;  // stdout and stderr
 };
 
-/// `args` go to the shell as written (quote paths yourself).
-inline CommandResult run_stylecast(const std::string& args) {
-  const std::string command = std::string(STYLECAST_BIN_DIR) + "/stylecast " + args + " 2>&1";
+/// Runs a shell command line; stdout and stderr captured.
+inline CommandResult run_shell(const std::string& command_line) {
+  const std::string command = "{ " + command_line + "; } 2>&1";
   CommandResult result;
   std::FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return result;
@@ -26,5 +26,11 @@ inline CommandResult run_stylecast(const std::string& args) {
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
 }
+
+/// The stylecast binary's path, for command lines.
+inline std::string stylecast_binary() { return std::string(STYLECAST_BIN_DIR) + "/stylecast"; }
+
+/// `args` go to the shell as written (quote paths yourself).
+inline CommandResult run_stylecast(const std::string& args) { return run_shell(stylecast_binary() + " " + args); }
 
 }  // namespace stylecast::test

@@ -13,6 +13,7 @@
 #include <random>
 #include <sstream>
 
+#include "data_parallel.hpp"
 #include "model_impl.hpp"  // stylecast_model_internal
 #include "stylecast/common/error.hpp"
 #include "stylecast/train/trainer.hpp"
@@ -299,11 +300,15 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
                   const TrainOptions& options) {
   const auto& tc = cfg.train;
   std::ostream null_stream(nullptr);
-  std::ostream& log = options.progress ? *options.progress : null_stream;
+  // Rank 0 speaks for the group and writes the model, the log and the checkpoints.
+  const bool lead = options.distributed.rank == 0;
+  std::ostream& log = options.progress && lead ? *options.progress : null_stream;
   torch::set_num_threads(tc.threads);
   const std::filesystem::path ckpt_dir = tc.checkpoint_dir.empty() ? out_dir / "checkpoint" : tc.checkpoint_dir;
-  std::filesystem::create_directories(out_dir);
-  std::filesystem::create_directories(ckpt_dir);
+  if (lead) {
+    std::filesystem::create_directories(out_dir);
+    std::filesystem::create_directories(ckpt_dir);
+  }
 
   // The model: fresh, or the checkpoint's (whose normalisation then wins).
   CheckpointState st;
@@ -344,6 +349,24 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   torch::optim::Adam opt(m.parameters(), torch::optim::AdamOptions(tc.lr));
   if (resuming) torch::load(opt, (ckpt_dir / "optimizer.pt").string());
 
+  // The group: every rank starts from rank 0's weights, and from the same step.
+  DataParallel group(options.distributed);
+  if (group.world_size() > 1) {
+    if (tc.batch < group.world_size())
+      throw InputError(cfg.source.string(), "train.batch " + std::to_string(tc.batch) + " is smaller than the " +
+                                                std::to_string(group.world_size()) + " ranks");
+    const std::int64_t step0 = group.from_rank0(st.step);
+    if (step0 != st.step)
+      throw InputError(ckpt_dir.string(), "rank " + std::to_string(group.rank()) + " resumed at step " +
+                                              std::to_string(st.step) + ", rank 0 at step " + std::to_string(step0) +
+                                              ": every rank resumes from the same checkpoint");
+    torch::NoGradGuard no_grad;
+    std::vector<torch::Tensor> weights = m.parameters();
+    group.broadcast(weights);
+    log << "data parallel: " << group.world_size() << " ranks, " << tc.batch / group.world_size()
+        << " samples each per step, rendezvous at " << options.distributed.master << "\n";
+  }
+
   // Fixed validation set: its own seed; demonstrations as long as predict() uses (the history).
   Sampler train_sampler(cfg, data.train, m);
   Sampler val_sampler(cfg, data.validation, m);
@@ -377,10 +400,13 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     model->save(out_dir);
   };
 
-  const bool tty = isatty(fileno(stderr)) && options.progress == &std::cerr;
+  const bool tty = lead && isatty(fileno(stderr)) && options.progress == &std::cerr;
   const bool csv_exists = resuming && std::filesystem::exists(out_dir / "train_log.csv");
-  std::ofstream csv(out_dir / "train_log.csv", csv_exists ? std::ios::app : std::ios::trunc);
-  if (!csv_exists) csv << "step,elapsed_s,lr,loss,l_bc,l_info,l_style,kl,val_l_bc,steps_per_s\n";
+  std::ofstream csv;
+  if (lead) {
+    csv.open(out_dir / "train_log.csv", csv_exists ? std::ios::app : std::ios::trunc);
+    if (!csv_exists) csv << "step,elapsed_s,lr,loss,l_bc,l_info,l_style,kl,val_l_bc,steps_per_s\n";
+  }
 
   g_interrupted = false;
   auto previous_handler = std::signal(SIGINT, on_sigint);
@@ -395,7 +421,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   std::uniform_int_distribution<int> demo_len(cfg.model.demo_min, cfg.model.demo_length);
   std::uniform_int_distribution<int> history_len(cfg.model.history, std::max(cfg.model.history, tc.history_max));
 
-  if (!resuming) {
+  if (!resuming && lead) {
     last_val = validate();
     st.best_val = last_val;
     st.best_step = 0;
@@ -405,22 +431,28 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   }
 
   while (st.step < tc.steps) {
-    if (g_interrupted) {
-      result.stop_reason = "interrupted (SIGINT)";
-      break;
-    }
-    if (tc.max_minutes > 0 && elapsed0 + elapsed() >= tc.max_minutes * 60.0) {
-      result.stop_reason = "max_minutes reached";
+    // A stop is taken by all ranks together (one of them alone would leave the others waiting).
+    const bool out_of_time = tc.max_minutes > 0 && elapsed0 + elapsed() >= tc.max_minutes * 60.0;
+    if (group.any(g_interrupted || out_of_time)) {
+      result.stop_reason = g_interrupted      ? "interrupted (SIGINT)"
+                           : out_of_time      ? "max_minutes reached"
+                                              : "stopped by another rank";
       break;
     }
     const double lr = learning_rate(tc, st.step);
     for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     const int demo_frames = demo_len(rng);
     Batch batch = train_sampler.sample(rng, tc.batch, demo_frames, history_len(rng));
+    // Every rank draws the same global batch (one random stream) and learns from its slice.
+    const auto [first, count] = group.slice(tc.batch);
+    if (group.world_size() > 1)
+      batch = Batch{batch.history.narrow(0, first, count), batch.target.narrow(0, first, count),
+                    batch.demo.narrow(0, first, count), batch.eps.narrow(0, first, count)};
     opt.zero_grad();
     Losses losses = compute_losses(m, batch, tc.lambda_info, tc.beta_kl, true, frame_l2, tc.info_loss == "contrastive",
                                    tc.lambda_style);
     losses.total.backward();
+    if (group.world_size() > 1) result.gradient_bytes_per_step = group.average_gradients(m.parameters(), count, tc.batch);
     if (tc.clip > 0) torch::nn::utils::clip_grad_norm_(m.parameters(), tc.clip);
     opt.step();
     ++st.step;
@@ -432,7 +464,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     ++acc_n;
 
     bool validated = false;
-    if (st.step % tc.validate_every == 0 || st.step == tc.steps) {
+    if (lead && (st.step % tc.validate_every == 0 || st.step == tc.steps)) {
       last_val = validate();
       validated = true;
       if (last_val < st.best_val) {
@@ -457,7 +489,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
       else if (st.step % tc.log_every == 0 || validated)
         log << line.str() << "\n" << std::flush;
     }
-    if (st.step % tc.log_every == 0 || validated) {
+    if (lead && (st.step % tc.log_every == 0 || validated)) {
       csv << st.step << "," << elapsed0 + t << "," << lr << "," << acc_loss / acc_n << "," << acc_bc / acc_n << ","
           << acc_info / acc_n << "," << acc_style / acc_n << "," << acc_kl / acc_n << ",";
       if (validated) csv << last_val;
@@ -465,7 +497,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
       acc_loss = acc_bc = acc_info = acc_style = acc_kl = 0;
       acc_n = 0;
     }
-    if (st.step % tc.checkpoint_every == 0) {
+    if (lead && st.step % tc.checkpoint_every == 0) {
       st.elapsed_s = elapsed0 + elapsed();
       std::ostringstream r;
       r << rng;
@@ -483,7 +515,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     r << rng;
     st.rng = r.str();
   }
-  save_checkpoint(ckpt_dir, *model, opt, st);
+  if (lead) save_checkpoint(ckpt_dir, *model, opt, st);
 
   result.steps_done = st.step;
   result.steps_this_run = st.step - start_step;
@@ -493,6 +525,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   result.best_validation = st.best_val;
   result.best_step = st.best_step;
   result.interrupted = result.stop_reason != "finished";
+  if (!lead) return result;
 
   // The shipped model: the best validation checkpoint, with the run's summary.
   {
@@ -510,6 +543,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
     summary["samples_per_s_last_run"] = result.samples_per_s;
     summary["batch"] = tc.batch;
     summary["threads"] = tc.threads;
+    summary["ranks"] = group.world_size();
     best.impl().info.training_json = summary.dump();
     best.save(out_dir);
   }

@@ -15,6 +15,7 @@
 // demo_min..demo_length frames from the same take that does not overlap the window's
 // target frames.
 #include <cstdint>
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
@@ -109,9 +110,20 @@ struct TrainingData {
 /// Loads the configured data source. @throws InputError for missing or malformed data.
 TrainingData load_training_data(const TrainerConfig& config);
 
+/// Data-parallel training (docs in README "Scaling out"): world_size processes, on one machine
+/// or several, each with the whole model and 1/world_size of every batch; gradients averaged
+/// over them (Gloo all-reduce over TCP). Rank 0 validates, checkpoints and writes the model.
+struct DistributedOptions {
+  int world_size = 1;
+  int rank = 0;
+  std::string master = "127.0.0.1:29500";  ///< HOST:PORT of rank 0's rendezvous store
+  std::chrono::seconds timeout{120};       ///< to form the group, and for any one collective
+};
+
 struct TrainOptions {
   bool resume = false;
   std::ostream* progress = nullptr;  ///< progress bar and messages (nullptr: silent)
+  DistributedOptions distributed;
 };
 
 struct TrainResult {
@@ -124,6 +136,7 @@ struct TrainResult {
   double samples_per_s = 0;
   bool interrupted = false;  ///< Ctrl-C or max_minutes
   std::string stop_reason;
+  std::size_t gradient_bytes_per_step = 0;  ///< what each rank all-reduces per step (0: one rank)
 };
 
 /// Trains and writes the best model (by validation loss) to `out_dir` (model.json,
