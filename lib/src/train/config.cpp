@@ -85,7 +85,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
                             "demo_min", "canonicalise", "drop_global", "local_motion"});
-  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
+  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
   auto& d = c.data;
@@ -157,6 +157,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   if (t.info_loss != "l2" && t.info_loss != "contrastive")
     throw InputError(src, "train.info_loss must be l2 or contrastive, got '" + t.info_loss + "'");
   r.get(root, "train", "beta_kl", t.beta_kl);
+  r.get(root, "train", "weight_decay", t.weight_decay);
   r.get(root, "train", "validate_every", t.validate_every);
   r.get(root, "train", "validation_samples", t.validation_samples);
   r.get(root, "train", "seed", t.seed);
@@ -178,8 +179,8 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                          {"train.threads", double(t.threads)}, {"train.log_every", double(t.log_every)},
                          {"train.checkpoint_every", double(t.checkpoint_every)}})
     r.positive(name, v);
-  if (t.lambda_info < 0 || t.lambda_style < 0 || t.beta_kl < 0 || t.clip < 0 || t.max_minutes < 0)
-    throw InputError(src, "train: lambda_info, lambda_style, beta_kl, clip and max_minutes must be >= 0");
+  if (t.lambda_info < 0 || t.lambda_style < 0 || t.beta_kl < 0 || t.clip < 0 || t.max_minutes < 0 || t.weight_decay < 0)
+    throw InputError(src, "train: lambda_info, lambda_style, beta_kl, clip, weight_decay and max_minutes must be >= 0");
   return c;
 }
 

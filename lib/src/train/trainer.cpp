@@ -279,7 +279,7 @@ struct CheckpointState {
   std::string rng;
 };
 
-void save_checkpoint(const std::filesystem::path& dir, const MotionModel& model, torch::optim::Adam& opt,
+void save_checkpoint(const std::filesystem::path& dir, const MotionModel& model, torch::optim::AdamW& opt,
                      const CheckpointState& st) {
   model.save(dir / "model");
   torch::save(opt, (dir / "optimizer.pt.tmp").string());
@@ -346,7 +346,8 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
       << " MB float32)\n"
       << std::defaultfloat << std::setprecision(6);
 
-  torch::optim::Adam opt(m.parameters(), torch::optim::AdamOptions(tc.lr));
+  // AdamW: decoupled weight decay (train.weight_decay; 0 is plain Adam).
+  torch::optim::AdamW opt(m.parameters(), torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
   if (resuming) torch::load(opt, (ckpt_dir / "optimizer.pt").string());
 
   // The group: every rank starts from rank 0's weights, and from the same step.
@@ -440,7 +441,7 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
       break;
     }
     const double lr = learning_rate(tc, st.step);
-    for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
     const int demo_frames = demo_len(rng);
     Batch batch = train_sampler.sample(rng, tc.batch, demo_frames, history_len(rng));
     // Every rank draws the same global batch (one random stream) and learns from its slice.

@@ -6,7 +6,7 @@
 //           exclude_styles}
 //   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min,
 //           canonicalise, drop_global, local_motion}
-//   train: {steps, batch, lr, lr_decay, lr_final, clip, lambda_info, info_loss, bc_loss, lambda_style,
+//   train: {steps, batch, lr, lr_decay, lr_final, clip, weight_decay, lambda_info, info_loss, bc_loss, lambda_style,
 //           history_max, beta_kl, validate_every, validation_samples, seed, threads,
 //           max_minutes, log_every, checkpoint_dir}
 //
@@ -72,6 +72,8 @@ struct TrainConfig {
   /// so an incremental encoder sees histories longer than the shortest it must handle.
   int history_max = 0;
   double beta_kl = 1e-3;            ///< weight of KL(q || N(0, I))
+  /// AdamW's decoupled weight decay (0: Adam); against overfitting on long H3.6M runs.
+  double weight_decay = 0.0;
   int validate_every = 200;
   int validation_samples = 256;
   std::uint64_t seed = 1;
