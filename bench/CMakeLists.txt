@@ -12,7 +12,7 @@ stylecast_benchmark(bench_bvh stylecast_motion)
 
 # The node's figures: compute per window, end-to-end latency (starts stylecast-sim and
 # stylecast-node), capacity. Plain program with its own percentile table.
-stylecast_benchmark(bench_node stylecast_node stylecast_motion)  # stylecast_node: the wire edge
+stylecast_benchmark(bench_node stylecast_node stylecast_runtime_torch stylecast_motion)  # stylecast_node: the wire edge
 target_include_directories(bench_node PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)
 target_compile_definitions(bench_node PRIVATE STYLECAST_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                            STYLECAST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

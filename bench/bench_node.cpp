@@ -2,7 +2,8 @@
 //  1. compute per window (m = 10), single thread, p50/p99: the naive path (libtorch
 //     re-running the encoder over the history each window: MotionModel::rollout(history)),
 //     the incremental libtorch path (MotionModel::observe/rollout(state)) and the Eigen path
-//     (observe + rollout, batch 1), for the locomotion model and the H3.6M model;
+//     (observe + rollout, batch 1), for the locomotion model and the H3.6M model; the behavior
+//     encoder, and adaptation to a 2-s demonstration on both paths;
 //  2. end-to-end latency over loopback TCP: stylecast-sim publishes a take at 30 Hz, stylecast-node
 //     (K = 1) predicts, a subscriber here receives: sim publish_time of the last observed frame
 //     to the prediction's receipt, p50/p99/max;
@@ -19,6 +20,7 @@
 // collects only inside the chosen path's calls (callgrind client requests, no-ops natively).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -37,6 +39,7 @@
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
+#include "stylecast/runtime/torch_predictor.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
 #include "stylecast/transport/convert.hpp"
@@ -119,7 +122,7 @@ void bench_compute(const std::string& label, const fs::path& dir, const kinemati
   auto frame = [&](int f) { return motion.row(f % motion.rows()).transpose().eval(); };
   const Eigen::VectorXf b = model->encode_behavior(motion.topRows(std::min<Eigen::Index>(motion.rows(), 60)));
   auto torch_path = runtime::make_torch_predictor(model, "m");
-  auto eigen_path = runtime::make_eigen_predictor(*model, "m", 1);
+  auto eigen_path = runtime::make_eigen_predictor(model::load_model_parameters(dir), "m", 1);
 
   // Warm-up: a full history in each state.
   std::vector<double> naive, incremental, eigen;
@@ -191,6 +194,25 @@ void bench_compute(const std::string& label, const fs::path& dir, const kinemati
   std::printf("    %-44s libtorch p50 %7.1f us, eigen p50 %7.1f us\n",
               ("behavior encoder (" + std::to_string(demo.rows()) + " frames)").c_str(), percentiles(enc_t).p50,
               percentiles(enc_e).p50);
+  // Adaptation to a 2-s demonstration with the node's defaults (30 steps, no time budget).
+  const int demo_2s = static_cast<int>(std::lround(2.0 / info.frame_time_s));
+  if (motion.rows() >= demo_2s) {
+    model::AdaptOptions ao = model::AdaptOptions::with_steps(30);
+    ao.max_seconds = 0;
+    const kinematics::PoseSequence demo2 = motion.topRows(demo_2s);
+    std::vector<double> ad_t, ad_e;
+    for (int i = 0; i < 3; ++i) {
+      auto t = Clock::now();
+      (void)torch_path->adapt(demo2, ao);
+      ad_t.push_back(us_since(t));
+      t = Clock::now();
+      (void)eigen_path->adapt(demo2, ao);
+      ad_e.push_back(us_since(t));
+    }
+    std::printf("    %-44s libtorch p50 %7.1f ms, eigen p50 %7.1f ms\n",
+                ("adaptation (" + std::to_string(demo_2s) + "-frame demo, 30 steps)").c_str(), percentiles(ad_t).p50 / 1e3,
+                percentiles(ad_e).p50 / 1e3);
+  }
 }
 
 // ---- 2. end to end --------------------------------------------------------------------
@@ -206,8 +228,7 @@ std::string read_endpoint(const fs::path& file, std::chrono::seconds timeout) {
   throw InputError(file.string(), "no endpoint written within the timeout (did the process start?)");
 }
 
-void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& take, double seconds,
-               const std::string& backend) {
+void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& take, double seconds) {
   const fs::path work = fs::temp_directory_path() / ("bench_node_" + std::to_string(::getpid()));
   fs::create_directories(work);
   test::ChildProcess sim({(bin / "stylecast-sim").string(), "--bvh", take.string(), "--loop", "--subject", "walker",
@@ -216,7 +237,7 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
   const std::string sim_ep = read_endpoint(work / "sim.ep", std::chrono::seconds(10));
   test::ChildProcess node({(bin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
                            "--endpoint-file", (work / "node.ep").string(), "--model", model_dir.string(), "--stride",
-                           "1", "--backend", backend, "--quiet"},
+                           "1", "--quiet"},
                           work / "node.out", work / "node.err");
   const std::string node_ep = read_endpoint(work / "node.ep", std::chrono::seconds(20));
   transport::Context ctx;
@@ -249,8 +270,8 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
   node.send_signal(SIGINT);
   node.wait_for_exit(std::chrono::seconds(5));
   const auto p = percentiles(latency_us), c = percentiles(compute_us);
-  std::printf("  backend %-6s %zu windows: sim publish -> prediction received  p50 %7.1f us  p99 %7.1f us  max %7.1f us\n",
-              backend.c_str(), p.n, p.p50, p.p99, p.max);
+  std::printf("  %zu windows: sim publish -> prediction received  p50 %7.1f us  p99 %7.1f us  max %7.1f us\n", p.n,
+              p.p50, p.p99, p.max);
   std::printf("  %-14s (node's compute_latency, receipt -> publish:         p50 %7.1f us  p99 %7.1f us)\n", "",
               c.p50, c.p99);
   fs::remove_all(work);
@@ -360,6 +381,7 @@ int main(int argc, char** argv) {
     }
   }
   model::set_inference_threads(1);
+  runtime::set_blas_threads(1);
   const kinematics::PoseClip clip = bvh::to_pose_clip(bvh::read_file(take));
   std::printf("bench_node on %u hardware threads; take %s (%d frames)\n", std::thread::hardware_concurrency(),
               take.filename().c_str(), clip.frame_count());
@@ -372,8 +394,7 @@ int main(int argc, char** argv) {
 
   if (!skip_e2e) {
     std::printf("\n2. end-to-end over loopback TCP, 30 Hz, one subject, K = 1 (%.0f s)\n", e2e_seconds);
-    bench_e2e(bin, model_dir, take, e2e_seconds, "eigen");
-    bench_e2e(bin, model_dir, take, std::min(e2e_seconds, 5.0), "torch");
+    bench_e2e(bin, model_dir, take, e2e_seconds);
   }
 
   std::printf("\n3. capacity: a fresh window every frame (K = 1) for every subject; tick = decode all frames +\n"
@@ -384,15 +405,15 @@ int main(int argc, char** argv) {
   };
   for (const Case& c : {Case{"bandai-locomotion", model_dir}, Case{"h36m", h36m_dir}}) {
     if (!fs::exists(c.dir / "weights.pt")) continue;
-    auto model = model::MotionModel::load(c.dir);
+    const auto model = model::load_model_parameters(c.dir);
     kinematics::PoseClip stream = clip;
     if (c.label == "h36m") {  // the model's own skeleton and rate, synthetic motion
-      stream.skeleton = model.info().skeleton;
-      stream.frame_time_s = model.info().frame_time_s;
-      stream.poses = synthetic_motion(model.info(), 300);
+      stream.skeleton = model.info.skeleton;
+      stream.frame_time_s = model.info.frame_time_s;
+      stream.poses = synthetic_motion(model.info, 300);
     }
     for (int t : {1, threads}) {
-      model::set_inference_threads(t);
+      runtime::set_blas_threads(t);
       const auto predictor = runtime::make_eigen_predictor(model, "m", t);
       int best = 0;
       for (int n : capacity) {
@@ -409,5 +430,6 @@ int main(int argc, char** argv) {
     }
   }
   model::set_inference_threads(1);
+  runtime::set_blas_threads(1);
   return 0;
 }

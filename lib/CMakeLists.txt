@@ -30,18 +30,25 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)
 stylecast_area(stylecast_render DIRS render DEPS stylecast_motion PRIVATE_DEPS PkgConfig::CAIRO)
 
-# The motion model (behavior encoder, policy, model directory), the style classifier, and their
-# trainer. libtorch is a
-# private dependency: the public headers of both areas are free of torch.
-# zlib: weights.pt's ZIP structure and CRCs are checked before libtorch reads it (weights_archive.hpp).
+# The motion model. Two targets, so that what runs a trained network needs no libtorch:
+# - stylecast_model_core (lib/src/model): model.json, weights.bin (parameters.hpp), world
+#   poses <-> network rows. The node links this alone.
+# - stylecast_model (lib/src/model/torch): the libtorch networks behind MotionModel and
+#   StyleClassifier, weights.pt, adaptation in libtorch. libtorch is a private dependency: the
+#   public headers of both are free of torch.
+# zlib: CRC-32 of weights.bin, and weights.pt's ZIP structure and CRCs checked before libtorch
+# reads it (weights_archive.hpp).
 find_package(Torch REQUIRED)
 find_package(ZLIB REQUIRED)
-stylecast_area(stylecast_model DIRS model DEPS stylecast_data
+stylecast_area(stylecast_model_core DIRS model DEPS stylecast_motion
+               PRIVATE_DEPS nlohmann_json::nlohmann_json ZLIB::ZLIB)
+stylecast_area(stylecast_model DIRS model/torch DEPS stylecast_model_core stylecast_data
                PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json ZLIB::ZLIB)
+target_include_directories(stylecast_model PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/model)
 # What the trainer may use of the model's insides: the torch networks behind MotionModel and
-# StyleClassifier (lib/src/model/internal). No other area links it.
+# StyleClassifier (lib/src/model/torch/internal). No other area links it.
 add_library(stylecast_model_internal INTERFACE)
-target_include_directories(stylecast_model_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/model/internal)
+target_include_directories(stylecast_model_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/model/torch/internal)
 # Gloo: data-parallel training (train/data_parallel.cpp) through libtorch's c10d process group,
 # whose symbols are in libtorch; Debian's libgloo-dev gives its headers and library.
 find_library(GLOO_LIBRARY gloo REQUIRED)
@@ -54,4 +61,6 @@ stylecast_area(stylecast_train DIRS train DEPS stylecast_model stylecast_eval
 # Debian's OpenBLAS picks AVX2/AVX-512 kernels at run time, which a portable -O3 build of
 # Eigen's own kernels (SSE2) cannot; the same library libtorch already loads.
 find_package(BLAS REQUIRED)
-stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model PRIVATE_DEPS BLAS::BLAS)
+stylecast_area(stylecast_runtime DIRS runtime DEPS stylecast_model_core PRIVATE_DEPS BLAS::BLAS ${CMAKE_DL_LIBS})
+# The libtorch Predictor (runtime/torch_predictor.hpp): the reference for tests and bench_node.
+stylecast_area(stylecast_runtime_torch DIRS runtime/torch DEPS stylecast_runtime stylecast_model)

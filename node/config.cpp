@@ -36,7 +36,7 @@ constexpr const char* kDescription =
 constexpr const char* kFooter =
     "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
     "window, horizon, stride, subjects: [..], style-library, name, subject-timeout, max-bridge,\n"
-    "status-period, backend, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
+    "status-period, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
     "pub-hwm, quiet);\n"
     "flags override it.\n"
     "CURVE (docs/security.md): --curve-key NODE.key encrypts both sockets and admits only the publishers\n"
@@ -120,7 +120,6 @@ void validate(const NodeConfig& c, const std::function<std::string(const std::st
     fail("name", "'" + c.name + "': use 1-64 characters of [A-Za-z0-9_.-] (it is a topic name and a publisher id)");
   for (const std::string& s : c.subjects)
     if (!transport::is_valid_name(s)) fail("subjects", "subject '" + s + "': use 1-64 characters of [A-Za-z0-9_.-]");
-  if (c.backend != "eigen" && c.backend != "torch") fail("backend", "must be eigen or torch, got '" + c.backend + "'");
   at_least("window", c.window, 0);
   at_least("horizon", c.horizon, 0);
   at_least("stride", c.stride, 0);
@@ -184,7 +183,6 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "subject-timeout", c.subject_timeout_s, known);
     read(path, root, "max-bridge", c.max_bridge_frames, known);
     read(path, root, "status-period", c.status_period_s, known);
-    read(path, root, "backend", c.backend, known);
     read(path, root, "threads", c.threads, known);
     read(path, root, "log-period", c.log_period_s, known);
     read(path, root, "quiet", c.quiet, known);
@@ -227,7 +225,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   NodeConfig d;  // defaults, for the help text
   std::string config_file;
   std::vector<std::string> sub;
-  std::optional<std::string> pub, endpoint_file, model, name, style_library, backend;
+  std::optional<std::string> pub, endpoint_file, model, name, style_library;
   std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm, adapt_steps;
   std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
   std::optional<double> timeout, status_period, log_period, adapt_max_seconds;
@@ -258,7 +256,6 @@ ParsedArgs parse_args(int argc, char** argv) {
   number_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
                                             "history (default 5)");
   number_option("--status-period", status_period, "Seconds between status messages (default 1)");
-  app.add_option("--backend", backend, "Inference: eigen (batched, fast) or torch (MotionModel) (default eigen)");
   number_option("--threads", threads, "Inference threads (default 1)");
   number_option("--log-period", log_period, "Seconds between log lines of one subject and reason (default 1)");
   number_option("--max-message-bytes", max_bytes, "Larger payloads are rejected as oversize (default 4 MiB)");
@@ -310,7 +307,6 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (model) c.model = *model;
   if (name) c.name = *name;
   if (style_library) c.style_library = *style_library;
-  if (backend) c.backend = *backend;
   if (window) c.window = *window;
   if (horizon) c.horizon = *horizon;
   if (stride) c.stride = *stride;

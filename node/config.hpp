@@ -22,7 +22,6 @@ struct NodeConfig {
   double subject_timeout_s = 5.0;
   int max_bridge_frames = 5;
   double status_period_s = 1.0;
-  std::string backend = "eigen";  ///< eigen | torch
   int threads = 1;
   double log_period_s = 1.0;  ///< one log line per (subject, reason) per period
   /// Payloads above this are rejected (OVERSIZE, counted); ZeroMQ's own limit is twice this.

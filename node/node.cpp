@@ -9,7 +9,7 @@
 
 #include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/model/motion_model.hpp"
+#include "stylecast/model/parameters.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/log.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
@@ -59,7 +59,7 @@ Security start_security(const NodeConfig& cfg, transport::Context& context) {
 
 /// The predictor, the adapter and the presets: the model side of the node.
 struct ModelSide {
-  std::unique_ptr<runtime::Predictor> predictor;
+  std::shared_ptr<const runtime::Predictor> predictor;
   std::unique_ptr<runtime::StyleAdapter> adapter;
   runtime::StyleLibrary library;
 };
@@ -67,24 +67,19 @@ struct ModelSide {
 ModelSide load_model_side(const NodeConfig& cfg) {
   ModelSide side;
   try {
-    model::set_inference_threads(cfg.threads);
-    auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(cfg.model));
-    const std::string id = runtime::model_id_for(cfg.model);
-    // One factory for the node's predictor and for those of adapted subjects: the same backend.
-    auto make = [backend = cfg.backend, id, threads = cfg.threads](std::shared_ptr<const model::MotionModel> m) {
-      return backend == "eigen" ? runtime::make_eigen_predictor(*m, id, threads)
-                                : runtime::make_torch_predictor(std::move(m), id);
-    };
-    side.predictor = make(model);
+    // The Eigen network from model.json and weights.bin: the node links no libtorch.
+    runtime::set_blas_threads(cfg.threads);
+    side.predictor = runtime::make_eigen_predictor(model::load_model_parameters(cfg.model),
+                                                   runtime::model_id_for(cfg.model), cfg.threads);
     if (cfg.adapt_steps > 0) {
       auto ao = model::AdaptOptions::with_steps(cfg.adapt_steps);
       ao.max_seconds = cfg.adapt_max_seconds;
-      side.adapter = std::make_unique<runtime::StyleAdapter>(model, ao, make);
+      side.adapter = std::make_unique<runtime::StyleAdapter>(side.predictor, ao);
     }
     if (!cfg.style_library.empty()) side.library = runtime::StyleLibrary::load(cfg.style_library, *side.predictor);
   } catch (const InputError&) {
     throw;
-  } catch (const std::exception& e) {  // what libtorch or the backend says: about this model
+  } catch (const std::exception& e) {  // what the network's construction says: about this model
     throw InputError(cfg.model, e.what());
   }
   return side;

@@ -51,10 +51,10 @@ if(TARGET test_tools)
   target_link_libraries(test_tools PRIVATE nlohmann_json::nlohmann_json)
 endif()
 stylecast_unit_tests(transport stylecast_transport)
-stylecast_unit_tests(runtime stylecast_runtime)
+stylecast_unit_tests(runtime stylecast_runtime_torch)  # the Eigen path against libtorch
 stylecast_unit_tests(launch stylecast_launch)
 if(TARGET stylecast_node)
-  stylecast_unit_tests(node stylecast_node)  # the --config reader, and a Node in the test process
+  stylecast_unit_tests(node stylecast_node stylecast_runtime_torch)  # the --config reader, a Node in the test process
 endif()
 stylecast_unit_tests(render stylecast_render PkgConfig::CAIRO)  # cairo: reads the PNGs back
 if(TARGET test_render)

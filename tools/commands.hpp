@@ -20,5 +20,6 @@ void add_launch_commands(CLI::App& app);   // stylecast launch FILE.yaml [--dura
 void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --out FILE.png
 void add_keygen_command(CLI::App& app);    // stylecast keygen --out DIR --name NAME
 void add_proxy_command(CLI::App& app);     // stylecast proxy --sub EP ... --pub EP
+void add_model_commands(CLI::App& app);    // stylecast model export DIR...
 
 }  // namespace stylecast::tools

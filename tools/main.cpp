@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   stylecast::tools::add_render_commands(app);
   stylecast::tools::add_keygen_command(app);
   stylecast::tools::add_proxy_command(app);
+  stylecast::tools::add_model_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,83 +1,20 @@
-// The trained network in plain Eigen (see eigen_policy.hpp). Layout: one column per subject,
-// so a batch step is a matrix-matrix product. Mirrors lib/src/model/motion_model.cpp:
-// features = [(pose - mean) / std ; velocity / velocity_std], torch's GRU gate order (r, z, n).
-// Matrix products go to BLAS (see lib/CMakeLists.txt); only this file does float GEMMs.
+// The node's Predictor on the Eigen network (eigen_network.hpp): per-subject states, the
+// encoder stepped for all subjects at once, windows of many subjects as one batch.
+// Matrix products go to BLAS (see lib/CMakeLists.txt).
 #define EIGEN_USE_BLAS
 #include "stylecast/runtime/eigen_policy.hpp"
+
+#include <dlfcn.h>
 
 #include <algorithm>
 #include <deque>
 #include <stdexcept>
 
+#include "eigen_network.hpp"
 #include "stylecast/common/error.hpp"
-#include "stylecast/model/motion_model.hpp"
-#include "stylecast/model/parameters.hpp"
 
 namespace stylecast::runtime {
 namespace {
-
-using MatF = Eigen::MatrixXf;
-using VecF = Eigen::VectorXf;
-
-const MatF& param(const std::map<std::string, MatF>& p, const std::string& name) {
-  auto it = p.find(name);
-  if (it == p.end()) throw std::invalid_argument("eigen policy: the model has no parameter " + name);
-  return it->second;
-}
-
-/// out = W x. A single column goes to BLAS as a matrix-vector product (sgemv), which at
-/// batch 1 costs less than sgemm's packing.
-template <typename X>
-void product(MatF& out, const MatF& W, const X& x) {
-  if (x.cols() == 1) {
-    out.resize(W.rows(), 1);
-    out.col(0).noalias() = W * x.col(0);
-  } else {
-    out.noalias() = W * x;
-  }
-}
-
-struct Gru {
-  MatF w_ih, w_hh;
-  VecF b_ih, b_hh;
-  int hidden = 0;
-
-  Gru() = default;
-  Gru(const std::map<std::string, MatF>& p, const std::string& prefix, const std::string& suffix)
-      : w_ih(param(p, prefix + "weight_ih" + suffix)),
-        w_hh(param(p, prefix + "weight_hh" + suffix)),
-        b_ih(param(p, prefix + "bias_ih" + suffix)),
-        b_hh(param(p, prefix + "bias_hh" + suffix)),
-        hidden(static_cast<int>(w_hh.cols())) {}
-
-  /// h <- GRU(x, h) for every column. gi, gh: scratch.
-  template <typename X>
-  void step(const X& x, MatF& h, MatF& gi, MatF& gh) const {
-    project(x, gi);
-    gates(gi, h, gh);
-  }
-
-  /// gi = W_ih x + b_ih. For the inputs of several time steps at once (one column each) this
-  /// is one matrix-matrix product: W_ih is read once, not once per step.
-  template <typename X>
-  void project(const X& x, MatF& gi) const {
-    product(gi, w_ih, x);
-    gi.colwise() += b_ih;
-  }
-
-  /// h <- GRU given the input projection gi = W_ih x + b_ih (3H x B), which it overwrites:
-  /// the gates are computed in place, with no temporaries on the per-frame path.
-  void gates(MatF& gi, MatF& h, MatF& gh) const {
-    const int H = hidden;
-    product(gh, w_hh, h);
-    gh.colwise() += b_hh;
-    auto rz = gi.topRows(2 * H).array();  // r, z = sigmoid(W_i x + b_i + W_h h + b_h)
-    rz = (rz + gh.topRows(2 * H).array()).logistic();
-    auto n = gi.bottomRows(H).array();  // n = tanh(W_in x + b_in + r * (W_hn h + b_hn))
-    n = (n + rz.topRows(H) * gh.bottomRows(H).array()).tanh();
-    h.array() = (1.0f - rz.bottomRows(H)) * n + rz.bottomRows(H) * h.array();
-  }
-};
 
 class EigenState final : public PredictorState {
  public:
@@ -99,39 +36,10 @@ class EigenState final : public PredictorState {
   std::deque<VecF> recent_inputs;
 };
 
-class EigenPredictor final : public Predictor {
+class EigenPredictor final : public Predictor, private EigenNetwork {
  public:
-  EigenPredictor(const model::MotionModel& m, std::string id, int threads)
-      : info_(m.info()), id_(std::move(id)), threads_(std::max(1, threads)) {
-    const auto p = model::export_parameters(m);
-    encoder_ = Gru(p, "policy.encoder.", "_l0");
-    decoder_ = Gru(p, "policy.decoder.", "");
-    head_w_ = param(p, "policy.head.weight");
-    head_b_ = param(p, "policy.head.bias");
-    behavior_ = Gru(p, "behavior.gru.", "_l0");
-    behavior_head_w_ = param(p, "behavior.head.weight");
-    behavior_head_b_ = param(p, "behavior.head.bias");
-    const auto& n = info_.normalisation;
-    dims_ = n.dims;
-    D_ = static_cast<int>(dims_.size());
-    mean_ = n.mean;
-    std_ = n.std;
-    vstd_ = n.velocity_std;
-    mask_ = VecF::Ones(D_);
-    if (decoder_.w_ih.cols() != 2 * D_ + info_.config.latent)
-      throw std::invalid_argument("eigen policy: the decoder's input is not [pose ; velocity ; b]");
-    decoder_motion_w_ = decoder_.w_ih.leftCols(2 * D_);
-    decoder_style_w_ = decoder_.w_ih.rightCols(info_.config.latent);
-    for (const auto& r : n.rotation_references) references_.push_back(kinematics::expmap_to_quaternion(r));
-    if (info_.config.canonicalise) {
-      const auto t = kinematics::trajectory_dims(info_.skeleton);
-      auto index = [&](int k) { return static_cast<int>(std::find(dims_.begin(), dims_.end(), k) - dims_.begin()); };
-      tf_ = index(t.forward);
-      ts_ = index(t.side);
-      th_ = index(t.heading);
-      mask_[tf_] = mask_[ts_] = mask_[th_] = 0.0f;
-    }
-  }
+  EigenPredictor(const EigenNetwork& network, std::string id, int threads)
+      : EigenNetwork(network), id_(std::move(id)), threads_(std::max(1, threads)) {}
 
   const kinematics::Skeleton& skeleton() const override { return info_.skeleton; }
   void check_skeleton(const kinematics::Skeleton& s, const std::string& source) const override {
@@ -152,6 +60,22 @@ class EigenPredictor final : public Predictor {
   std::string backend() const override {
     return std::string("eigen + BLAS, batched") + (threads_ > 1 ? ", " + std::to_string(threads_) + " BLAS threads" : "");
   }
+
+  Eigen::VectorXf encode_behavior(const PoseSequence& demo) const override { return EigenNetwork::encode_behavior(demo); }
+
+  AdaptedPredictor adapt(const PoseSequence& demo, const model::AdaptOptions& options) const override {
+    NetworkAdaptation a = adapt_network(*this, demo, options);
+    AdaptedPredictor out;
+    out.predictor = std::make_unique<EigenPredictor>(a.network, id_, threads_);
+    out.b = std::move(a.b);
+    out.steps = a.steps;
+    out.episodes = a.episodes;
+    out.loss_before = a.loss_before;
+    out.loss_after = a.loss_after;
+    out.seconds = a.seconds;
+    return out;
+  }
+  std::size_t parameter_bytes() const override { return parameter_count_ * sizeof(float); }
 
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
@@ -199,23 +123,6 @@ class EigenPredictor final : public Predictor {
     if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
   }
 
-  Eigen::VectorXf encode_behavior(const PoseSequence& demo_in) const override {
-    if (demo_in.cols() != info_.pose_dim() || demo_in.rows() < 2 || !demo_in.allFinite())
-      throw std::invalid_argument("encode_behavior: needs >= 2 finite frames of " + std::to_string(info_.pose_dim()) +
-                                  " values");
-    const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info_.config.demo_length);
-    const MatF M = modelled_rows(model_rows(demo_in.topRows(L), 0, nullptr));  // D x L
-    MatF h = MatF::Zero(behavior_.hidden, 1), gi, gh;
-    VecF x(2 * D_);
-    for (Eigen::Index t = 0; t < L; ++t) {
-      x.head(D_) = pose_features(M.col(t));
-      x.tail(D_) = velocity_features(M.col(t > 0 ? t - 1 : 0), M.col(t));
-      behavior_.step(x, h, gi, gh);
-    }
-    const VecF stats = behavior_head_w_ * h.col(0) + behavior_head_b_;
-    return stats.head(info_.config.latent);
-  }
-
   PoseSequence rollout(const PredictorState& state, const Eigen::VectorXf& b, int frames) const override {
     std::vector<PoseSequence> out;
     rollout_batch({&state}, {&b}, frames, out);
@@ -232,59 +139,12 @@ class EigenPredictor final : public Predictor {
     }
     if (frames < 0) throw std::invalid_argument("rollout: negative frame count");
     out.assign(B, PoseSequence());
-    // One batch: BLAS parallelises the large products itself (set_inference_threads); our own
+    // One batch: BLAS parallelises the large products itself (set_blas_threads); our own
     // threads calling an OpenMP BLAS concurrently oversubscribe the cores.
     run_chunk(states, styles, frames, out, 0, B);
   }
 
  private:
-  VecF modelled(const Eigen::Ref<const Eigen::VectorXd>& pose) const {
-    VecF v(D_);
-    for (int i = 0; i < D_; ++i) v[i] = static_cast<float>(pose[dims_[i]]);
-    return v;
-  }
-  MatF modelled_rows(const PoseSequence& poses) const {  // D x T
-    MatF m(D_, poses.rows());
-    for (Eigen::Index t = 0; t < poses.rows(); ++t)
-      for (int i = 0; i < D_; ++i) m(i, t) = static_cast<float>(poses(t, dims_[i]));
-    return m;
-  }
-
-  bool local() const { return th_ >= 0; }
-
-  PoseSequence model_rows(const PoseSequence& poses, Eigen::Index reference, kinematics::CanonicalFrame* frame) const {
-    return model::model_rows(info_, poses, reference, frame, references_.empty() ? nullptr : &references_);
-  }
-  PoseSequence world_rows(const PoseSequence& rows, const kinematics::CanonicalFrame& frame) const {
-    return model::world_rows(info_, rows, frame, references_.empty() ? nullptr : &references_);
-  }
-
-  /// Rotates the horizontal components of every column of v by angle[column] about up.
-  template <typename V, typename A>
-  void rotate_horizontal(V&& v, const A& angle) const {
-    for (Eigen::Index i = 0; i < v.cols(); ++i) {
-      const float c = std::cos(angle[i]), s = std::sin(angle[i]);
-      const float f = v(tf_, i), d = v(ts_, i);
-      v(tf_, i) = c * f - s * d;
-      v(ts_, i) = s * f + c * d;
-    }
-  }
-  VecF pose_features(const VecF& pose) const { return (pose - mean_).cwiseQuotient(std_).cwiseProduct(mask_); }
-  /// Velocity of `cur` after `prev` (local to prev's heading with local motion), raw and
-  /// normalised as the networks read it.
-  VecF local_delta(const VecF& prev, const VecF& cur) const {
-    MatF v = cur - prev;
-    if (local()) rotate_horizontal(v, Eigen::VectorXf::Constant(1, -prev[th_]));
-    return v.col(0);
-  }
-  VecF velocity_features(const VecF& prev, const VecF& cur) const { return local_delta(prev, cur).cwiseQuotient(vstd_); }
-
-  template <typename Out>
-  void features_into(const MatF& pose, const MatF& velocity, Out&& x) const {  // pose, velocity: D x B
-    x.topRows(D_) = ((pose.array().colwise() - mean_.array()).colwise() / std_.array()).colwise() * mask_.array();
-    x.middleRows(D_, D_) = velocity.array().colwise() / vstd_.array();
-  }
-
   /// Steps the pending frames of the states into their encoder states, all states at once.
   void flush_pending(const std::vector<const EigenState*>& states) const {
     std::size_t steps = 0;
@@ -410,25 +270,24 @@ class EigenPredictor final : public Predictor {
     }
   }
 
-  model::ModelInfo info_;
   std::string id_;
   int threads_;
-  Gru encoder_, decoder_, behavior_;
-  MatF head_w_, behavior_head_w_;
-  MatF decoder_motion_w_, decoder_style_w_;  // the decoder's W_ih split: [pose ; velocity] | b
-  VecF head_b_, behavior_head_b_;
-  std::vector<int> dims_;
-  int D_ = 0;
-  VecF mean_, std_, vstd_;
-  VecF mask_;                        // 0 at the trajectory dims of local-motion models
-  std::vector<Eigen::Quaterniond> references_;  // rotation references, converted once, not per frame
-  int tf_ = -1, ts_ = -1, th_ = -1;  // their modelled indices (forward, side, heading)
 };
 
 }  // namespace
 
-std::unique_ptr<Predictor> make_eigen_predictor(const model::MotionModel& model, std::string model_id, int threads) {
-  return std::make_unique<EigenPredictor>(model, std::move(model_id), threads);
+std::unique_ptr<Predictor> make_eigen_predictor(const model::ModelParameters& model, std::string model_id, int threads) {
+  return std::make_unique<EigenPredictor>(EigenNetwork(model), std::move(model_id), threads);
+}
+
+bool set_blas_threads(int threads) {
+  // OpenBLAS's own call, looked up at run time: libblas.so.3 is whichever BLAS Debian's
+  // alternatives point to, and only OpenBLAS has it (a reference BLAS is single-threaded).
+  using SetThreads = void (*)(int);
+  auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (!set) return false;
+  set(std::max(1, threads));
+  return true;
 }
 
 }  // namespace stylecast::runtime

@@ -3,18 +3,16 @@
 #include <algorithm>
 #include <stdexcept>
 
-
 namespace stylecast::runtime {
 
-StyleAdapter::StyleAdapter(std::shared_ptr<const model::MotionModel> model, model::AdaptOptions options,
-                           MakePredictor make, std::size_t max_queued)
-    : model_(std::move(model)), options_(std::move(options)), make_(std::move(make)), max_queued_(max_queued) {
+StyleAdapter::StyleAdapter(std::shared_ptr<const Predictor> base, model::AdaptOptions options, std::size_t max_queued)
+    : base_(std::move(base)), options_(std::move(options)), max_queued_(max_queued) {
   if (options_.scope == "policy")
     throw std::invalid_argument("adaptation scope 'policy' would change the encoder the subjects' states share");
-  if (!model_ || !make_) throw std::invalid_argument("StyleAdapter needs a model and a predictor factory");
+  if (!base_) throw std::invalid_argument("StyleAdapter needs a predictor");
   // An adapted predictor is a whole copy of the network's parameters (the Eigen path keeps its
   // weights contiguous per product), though only the decoder's differ.
-  adapted_bytes_ = static_cast<std::size_t>(model_->parameter_count()) * sizeof(float);
+  adapted_bytes_ = base_->parameter_bytes();
   worker_ = std::thread([this] { run(); });
 }
 
@@ -64,11 +62,11 @@ void StyleAdapter::run() {
     result.subject = request.subject;
     result.request_key = request.request_key;
     try {
-      model::Adaptation a = model_->adapt(request.demo, options_);
-      result.b = a.b;
+      AdaptedPredictor a = base_->adapt(request.demo, options_);
+      result.b = std::move(a.b);
       result.seconds = a.seconds;
       result.steps = a.steps;
-      result.predictor = make_(std::make_shared<const model::MotionModel>(std::move(a.model)));
+      result.predictor = std::move(a.predictor);
     } catch (const std::exception& e) {
       result.error = e.what();
     }

@@ -682,7 +682,6 @@ TEST(NodeIntegration, EveryBadOptionIsOneLineNamingItAndExitsTwo) {
       {{"--max-message-bytes", "10"}, "--max-message-bytes: must be in [1024, 1073741824], got 10"},
       {{"--pub-hwm", "many"}, "--pub-hwm: 'many' is not a number"},
       {{"--adapt-max-seconds", "-1"}, "--adapt-max-seconds: must be in [0, 3600], got -1"},
-      {{"--backend", "gpu"}, "--backend: must be eigen or torch, got 'gpu'"},
       {{"--no-such-flag"}, "--no-such-flag"},
       {{"--shard", "2/2"}, "--shard: '2/2': the count N must be in [1, 4096] and the index I in [0, N-1]"},
       {{"--shard", "half"}, "--shard: 'half': write the shard as I/N"},

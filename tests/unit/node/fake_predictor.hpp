@@ -43,6 +43,10 @@ class FakePredictor final : public runtime::Predictor {
   std::string model_id() const override { return "fake@0"; }
   std::string backend() const override { return "fake"; }
   std::unique_ptr<runtime::PredictorState> new_state() const override { return std::make_unique<FakeState>(); }
+  runtime::AdaptedPredictor adapt(const kinematics::PoseSequence&, const model::AdaptOptions&) const override {
+    throw std::invalid_argument("the fake predictor does not adapt");
+  }
+  std::size_t parameter_bytes() const override { return 4; }
   void observe(runtime::PredictorState& s, const Eigen::Ref<const Eigen::VectorXd>& pose) const override {
     static_cast<FakeState&>(s).frames.push_back(pose);
   }

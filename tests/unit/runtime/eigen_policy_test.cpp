@@ -8,9 +8,15 @@
 
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
+#include "stylecast/runtime/torch_predictor.hpp"
 
 namespace stylecast::runtime {
 namespace {
+
+/// The Eigen path of a model in memory (the node reads the same from weights.bin).
+std::unique_ptr<Predictor> eigen_of(const model::MotionModel& m, int threads = 1) {
+  return make_eigen_predictor(model::ModelParameters{m.info(), m.parameters()}, "m", threads);
+}
 
 // A plausible motion: the model's mean pose with a slow random walk on the modelled dims
 // and, for canonicalising models, a root that walks and turns.
@@ -59,7 +65,8 @@ TEST_P(EigenMatchesTorch, SameLatentsAndWindowsIncrementalAndBatched) {
   if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
   auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
   const auto torch_path = make_torch_predictor(model, "m");
-  const auto eigen_path = make_eigen_predictor(*model, "m", 2);
+  // What the node runs: the network read from weights.bin, without libtorch.
+  const auto eigen_path = make_eigen_predictor(model::load_model_parameters(dir), "m", 2);
   const auto& info = model->info();
   const int frames = std::max(info.config.history, info.config.demo_length) + 7;
 
@@ -108,7 +115,7 @@ TEST_P(EigenMatchesTorch, ShortHistoriesAfterOneAndTwoFrames) {
   if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
   auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
   const auto torch_path = make_torch_predictor(model, "m");
-  const auto eigen_path = make_eigen_predictor(*model, "m");
+  const auto eigen_path = eigen_of(*model);
   const auto motion = synthetic_motion(model->info(), 2, 5);
   auto ts = torch_path->new_state();
   auto es = eigen_path->new_state();
@@ -139,9 +146,9 @@ TEST_P(EigenMatchesTorch, AnAdaptedSubjectGetsTheSameWindowsOnBothPathsFromTheSh
   EXPECT_EQ(a.steps, 6);
   EXPECT_LT(a.loss_after, a.loss_before) << "adaptation did not fit the demonstration";
   const auto torch_main = make_torch_predictor(model, "m");
-  const auto eigen_main = make_eigen_predictor(*model, "m");
+  const auto eigen_main = eigen_of(*model);
   const auto torch_adapted = make_torch_predictor(std::make_shared<const model::MotionModel>(a.model.clone()), "m");
-  const auto eigen_adapted = make_eigen_predictor(a.model, "m");
+  const auto eigen_adapted = eigen_of(a.model);
   const auto motion = synthetic_motion(info, info.config.history + 5, 9);
   auto ts = torch_main->new_state();
   auto es = eigen_main->new_state();
@@ -155,6 +162,41 @@ TEST_P(EigenMatchesTorch, AnAdaptedSubjectGetsTheSameWindowsOnBothPathsFromTheSh
   EXPECT_GT((adapted - torch_main->rollout(*ts, a.b, info.config.horizon)).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+TEST_P(EigenMatchesTorch, AdaptsToADemonstrationAsLibtorchDoes) {
+  // The node adapts on the Eigen path (gradients by hand, eigen_adaptation.cpp); libtorch's
+  // autograd (MotionModel::adapt) is the reference: the same losses, b and adapted windows.
+  const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
+  if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
+  auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
+  const auto& info = model->info();
+  const auto demo = synthetic_motion(info, 60, 31);
+  model::AdaptOptions ao = model::AdaptOptions::with_steps(12);
+  ao.max_seconds = 0;  // the same number of steps on both paths, however slow the machine
+  const model::Adaptation reference = model->adapt(demo, ao);
+  const auto eigen_main = eigen_of(*model);
+  const AdaptedPredictor adapted = eigen_main->adapt(demo, ao);
+  ASSERT_TRUE(adapted.predictor);
+  EXPECT_EQ(adapted.steps, reference.steps);
+  EXPECT_EQ(adapted.episodes, reference.episodes);
+  EXPECT_NEAR(adapted.loss_before, reference.loss_before, 1e-5 * reference.loss_before);
+  EXPECT_NEAR(adapted.loss_after, reference.loss_after, 1e-3 * reference.loss_after);
+  EXPECT_LT(adapted.loss_after, 0.9 * adapted.loss_before) << "adaptation did not fit the demonstration";
+  EXPECT_LE((adapted.b - reference.b).cwiseAbs().maxCoeff(), 1e-3 * std::max(1.0f, reference.b.cwiseAbs().maxCoeff()));
+
+  const auto torch_adapted = make_torch_predictor(std::make_shared<const model::MotionModel>(reference.model.clone()), "m");
+  const auto motion = synthetic_motion(info, info.config.history + 5, 9);
+  auto ts = torch_adapted->new_state();
+  auto es = eigen_main->new_state();  // the node's state of the subject, valid for its adapted predictor
+  for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+    torch_adapted->observe(*ts, motion.row(f).transpose());
+    eigen_main->observe(*es, motion.row(f).transpose());
+  }
+  const auto want = torch_adapted->rollout(*ts, reference.b, info.config.horizon);
+  expect_close(adapted.predictor->rollout(*es, adapted.b, info.config.horizon), want, 1e-3);
+  // Adaptation changed the windows by far more than the two paths differ.
+  EXPECT_GT((want - eigen_main->rollout(*es, adapted.b, info.config.horizon)).cwiseAbs().maxCoeff(), 1e-2);
+}
+
 TEST_P(EigenMatchesTorch, TheEncoderSeesTheHistoryLengthsTrainingSaw) {
   // models/h36m trained on histories of exactly 50 frames: for every window both paths read
   // the last 50 frames, as `stylecast eval h36m` and predict() do, however long the stream.
@@ -165,7 +207,7 @@ TEST_P(EigenMatchesTorch, TheEncoderSeesTheHistoryLengthsTrainingSaw) {
   const auto& info = model->info();
   EXPECT_EQ(info.config.encoder_runs_on(), GetParam() != "h36m") << "history_max " << info.config.history_max;
   const auto torch_path = make_torch_predictor(model, "m");
-  const auto eigen_path = make_eigen_predictor(*model, "m");
+  const auto eigen_path = eigen_of(*model);
   const int history = info.config.history;
   const auto motion = synthetic_motion(info, 4 * history + 3, 23);
   auto ts = torch_path->new_state();

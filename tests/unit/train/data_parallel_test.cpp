@@ -18,7 +18,7 @@ namespace {
 using namespace test;
 
 double max_weight_difference(const model::MotionModel& a, const model::MotionModel& b) {
-  const auto pa = model::export_parameters(a), pb = model::export_parameters(b);
+  const auto pa = a.parameters(), pb = b.parameters();
   double worst = 0;
   for (const auto& [name, value] : pa) {
     const auto& other = pb.at(name);

@@ -18,8 +18,12 @@
 //     their own std.
 //
 // A model directory holds `model.json` (readable metadata: format version, skeleton, frame
-// time, configuration, normalisation, training summary) and `weights.pt` (libtorch archive
-// of the named parameters).
+// time, configuration, normalisation, training summary), `weights.pt` (libtorch archive of
+// the named parameters) and `weights.bin` (the same parameters in a format read without
+// libtorch: parameters.hpp).
+//
+// Implemented in stylecast_model, which links libtorch (lib/src/model/torch); what the node
+// needs without it (model_info.hpp, parameters.hpp, adapt_options.hpp) is in stylecast_model_core.
 #include <Eigen/Core>
 #include <algorithm>
 #include <cstdint>
@@ -28,120 +32,18 @@
 #include <string>
 #include <vector>
 
-#include "stylecast/kinematics/pose_vector.hpp"
-#include "stylecast/kinematics/skeleton.hpp"
+#include "stylecast/model/adapt_options.hpp"
+#include "stylecast/model/model_info.hpp"
+#include "stylecast/model/parameters.hpp"
 
 namespace stylecast::model {
 
 using kinematics::PoseSequence;
 
-/// Architecture and the time scales the model was trained on (frames at the model's rate).
-struct ModelConfig {
-  int hidden = 256;           ///< policy encoder GRU and decoder GRUCell width
-  int behavior_hidden = 128;  ///< behavior encoder GRU width
-  int latent = 32;            ///< dimension of b
-  int history = 50;           ///< frames of pose history the policy encoder summarises
-  int window = 10;            ///< m: frames the decoder emits per window
-  int horizon = 25;           ///< frames the training loss covers (rolled out window after window)
-  int demo_length = 50;       ///< L: maximum demonstration frames the behavior encoder reads
-  int demo_min = 25;          ///< shortest demonstration used in training
-  /// Root position and heading relative to the last observed frame, in the local-motion layout
-  /// (kinematics::to_local): pose features without the trajectory, velocities in each frame's
-  /// own heading frame. Every input is then frame-invariant and the policy encoder advances one
-  /// GRU step per observed frame (the node's incremental path). `local_motion` must equal it:
-  /// the first Bandai-Namco models canonicalised without it (re-encoding every window) and are
-  /// no longer read.
-  bool canonicalise = false;
-  bool local_motion = false;
-  bool drop_global = false;   ///< dims 0-5 (global translation, rotation) held, not modelled
-  /// The longest history the policy encoder was trained on (train.history_max; 0: `history`
-  /// alone). The node's encoder must see what training saw: a model trained on one length
-  /// reads exactly its last `history` frames for every window (re-encoded); one trained on a
-  /// range of lengths advances one GRU step per observed frame and runs on.
-  int history_max = 0;
-
-  /// Whether the node's policy encoder runs on frame by frame (see history_max).
-  bool encoder_runs_on() const { return history_max > history; }
-};
-
-/// Which pose dimensions are modelled and how they are scaled.
-struct Normalisation {
-  std::vector<int> dims;         ///< modelled indices into the pose vector (ascending)
-  Eigen::VectorXf mean;          ///< per modelled dim, pose units
-  Eigen::VectorXf std;           ///< per modelled dim (floored), pose units
-  Eigen::VectorXf velocity_std;  ///< per modelled dim (floored), pose units per frame
-  /// Per joint: the networks see its rotation relative to this one (kinematics::
-  /// relative_to_references); empty: absolute (models/h36m).
-  std::vector<Eigen::Vector3d> rotation_references;
-};
-
-struct ModelInfo {
-  int format_version = 1;
-  kinematics::Skeleton skeleton;
-  double frame_time_s = 1.0 / 25.0;
-  ModelConfig config;
-  Normalisation normalisation;
-  /// Free-form JSON text (data, hyper-parameters, steps, losses, wall time); "{}" if none.
-  std::string training_json = "{}";
-
-  int pose_dim() const { return kinematics::pose_dim(skeleton.joint_count()); }
-  /// Width of the rows the networks' dims index: pose_dim, or local_dim with local motion.
-  int model_dim() const { return config.canonicalise ? kinematics::local_dim(skeleton.joint_count()) : pose_dim(); }
-};
-
 class MotionModel;
-
-/// Test-time adaptation to one demonstration (docs/MODEL.md, "Adaptation to the
-/// demonstration"): the demonstration is cut into episodes (`history` frames as the policy's
-/// history, the next `target` frames as the behaviour-cloning target, one every `stride`
-/// frames) and a few gradient steps fit the model to them: first b alone, from q_phi's mean,
-/// then b and the weights in `scope` with an L2 pull back to the trained ones. The trained
-/// model is never changed: adaptation returns an adapted copy.
-struct AdaptOptions {
-  int steps = 30;             ///< gradient steps in all (0: no adaptation, b = q_phi's mean)
-  int latent_steps = 10;      ///< of which the first adapt b alone
-  double lr_latent = 0.05;    ///< Adam's step on b
-  double lr_weights = 2e-3;   ///< Adam's step on the weights
-  double pull = 1e-2;         ///< weight of || w - w_trained ||^2 (sum over the adapted weights)
-  int history = 20;           ///< frames of each episode's history
-  int target = 30;            ///< frames of each episode's continuation (rounded down to fit)
-  int stride = 2;             ///< frames between episode starts
-  /// What is adapted besides b: "latent" (b only), "decoder" (decoder GRU cell and output
-  /// layer), "policy" (the policy's encoder too).
-  std::string scope = "decoder";
-  double max_seconds = 2.0;   ///< stops early past this wall time (0: no limit)
-
-  /// The defaults with `steps` in all, a third of them (at most latent_steps) on b alone.
-  static AdaptOptions with_steps(int steps) {
-    AdaptOptions o;
-    o.steps = steps;
-    o.latent_steps = std::min(o.latent_steps, steps / 3);
-    return o;
-  }
-  /// Shortest demonstration adapt() takes for a model of window m: one episode of history + the
-  /// continuation, cut to one window at least.
-  int min_demo_frames(int window) const { return history + std::min(target, window); }
-};
 
 /// What adapt() produced: the adapted copy of the model and its b.
 struct Adaptation;
-
-/// World poses (pose_dim wide) -> the rows the networks' dims index (model_dim wide):
-/// canonicalised to row `reference` (canonicalise), in the local-motion layout (local_motion),
-/// joint rotations relative to the references (when set). `frame` receives the reference's
-/// canonical frame. The trainer, the libtorch path and the Eigen path all convert here.
-/// `reference_quaternions`: the rotation references as quaternions, when a hot path keeps them.
-PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
-                        kinematics::CanonicalFrame* frame,
-                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
-/// Inverse of model_rows: generated rows back to world poses.
-PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
-                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
-
-/// Identity of a skeleton for a model: Skeleton::stable_id with the translation joint's
-/// offset ignored (its position channels replace it; Bandai-Namco files differ there by
-/// actor). Two skeletons with the same signature share one pose layout and bone lengths.
-std::uint64_t skeleton_signature(const kinematics::Skeleton& skeleton);
 
 /// Threads libtorch may use for inference and training in this process (torch::set_num_threads).
 void set_inference_threads(int threads);
@@ -183,10 +85,10 @@ class MotionModel {
   MotionModel(MotionModel&&) noexcept;
   MotionModel& operator=(MotionModel&&) noexcept;
 
-  /// Reads `dir`/model.json and `dir`/weights.pt.
+  /// Reads `dir`/model.json and `dir`/weights.pt (weights.bin is not needed).
   /// @throws InputError naming the file when either is missing, corrupt or inconsistent.
   static MotionModel load(const std::filesystem::path& dir);
-  /// Writes model.json and weights.pt into `dir` (created if needed).
+  /// Writes model.json, weights.pt and weights.bin into `dir` (created if needed).
   /// @throws InputError naming the path when it cannot be written.
   void save(const std::filesystem::path& dir) const;
 
@@ -228,6 +130,8 @@ class MotionModel {
 
   /// Parameter count and on-disk-size estimate (float32), for reports.
   long parameter_count() const;
+  /// Every named parameter, copied (parameters.hpp's layout): what weights.bin holds.
+  ParameterMap parameters() const;
 
   struct Impl;  // lib/src/model/internal/model_impl.hpp (torch), used by the trainer
   Impl& impl();

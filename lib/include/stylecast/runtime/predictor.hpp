@@ -1,8 +1,9 @@
 #pragma once
 // The seam between the node's per-subject state machine and the network: everything the
 // runtime needs from a motion model, behind a small interface, so the state machine runs in
-// tests with a fake or an untrained model, and the hot path can be libtorch
-// (MotionModel::observe/rollout) or a plain Eigen implementation of the same network.
+// tests with a fake or an untrained model, and the hot path is a plain Eigen implementation
+// of the network (eigen_policy.hpp) that needs no libtorch; the libtorch one
+// (torch_predictor.hpp, MotionModel) is the reference the tests and bench_node compare it with.
 //
 // Poses are in the canonical layout (kinematics/pose_vector.hpp), world frame of the stream.
 #include <Eigen/Core>
@@ -13,10 +14,7 @@
 
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/kinematics/skeleton.hpp"
-
-namespace stylecast::model {
-class MotionModel;
-}
+#include "stylecast/model/adapt_options.hpp"
 
 namespace stylecast::runtime {
 
@@ -28,6 +26,18 @@ class PredictorState {
   virtual ~PredictorState() = default;
   /// Frames observed since creation.
   virtual long frames_observed() const = 0;
+};
+
+class Predictor;
+
+/// What Predictor::adapt produced: a predictor of the adapted copy of the network and its b.
+struct AdaptedPredictor {
+  std::unique_ptr<Predictor> predictor;
+  Eigen::VectorXf b;
+  int steps = 0;     ///< gradient steps taken (fewer than asked when max_seconds ran out)
+  int episodes = 0;  ///< episodes cut from the demonstration
+  double loss_before = 0, loss_after = 0;  ///< behaviour-cloning L1 on the episodes (normalised)
+  double seconds = 0;
 };
 
 /// What the node needs of a model. Implementations are immutable after construction and
@@ -61,17 +71,24 @@ class Predictor {
   virtual Eigen::VectorXf encode_behavior(const PoseSequence& demo) const = 0;
   /// `frames` future poses. @pre state.frames_observed() >= 1
   virtual PoseSequence rollout(const PredictorState& state, const Eigen::VectorXf& b, int frames) const = 0;
+  /// Test-time adaptation to a demonstration (model::AdaptOptions, docs/MODEL.md): a copy of
+  /// the network with b and the weights in options.scope fitted to it. Deterministic for the
+  /// same input. The adapted predictor shares this one's encoder: states of this predictor
+  /// are valid for it when the scope leaves the encoder alone ("latent", "decoder").
+  /// @throws std::invalid_argument for a demonstration too short, not finite or of the wrong
+  /// width, or options out of range.
+  virtual AdaptedPredictor adapt(const PoseSequence& demo, const model::AdaptOptions& options) const = 0;
+  /// Bytes of the network's parameters (float32): what one adapted copy costs.
+  virtual std::size_t parameter_bytes() const = 0;
+
   /// Several subjects at once (out[i] for states[i] under *styles[i]); the default loops.
   virtual void rollout_batch(const std::vector<const PredictorState*>& states,
                              const std::vector<const Eigen::VectorXf*>& styles, int frames,
                              std::vector<PoseSequence>& out) const;
 };
 
-/// The libtorch path: MotionModel::new_state/observe/rollout. Takes ownership of the model.
-/// `model_id` names it (see model_id_for).
-std::unique_ptr<Predictor> make_torch_predictor(std::shared_ptr<const model::MotionModel> model, std::string model_id);
-
-/// "<directory name>@<first 8 hex digits of FNV-1a of weights.pt>", e.g. "bandai-locomotion@3f2a9c01".
+/// "<directory name>@<first 8 hex digits of FNV-1a of weights.bin>" (of weights.pt for a
+/// directory without weights.bin), e.g. "bandai-locomotion@3f2a9c01".
 std::string model_id_for(const std::string& model_dir);
 
 }  // namespace stylecast::runtime

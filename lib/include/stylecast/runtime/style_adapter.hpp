@@ -2,22 +2,22 @@
 // Test-time adaptation of the model to a subject's style demonstration, off the node's receive
 // loop (docs/MODEL.md, "Adaptation to the demonstration"; docs/node.md).
 //
-// One worker thread runs MotionModel::adapt for queued requests, one at a time, and builds a
-// Predictor of the adapted copy with the node's backend. Only b and the decoder adapt (scope
-// "latent" or "decoder"), never the policy's encoder: the subject's encoder state, kept by the
-// node's own Predictor, is then valid for the adapted one, so the subject switches without
-// re-reading its history. The SubjectTracker polls finished results at window boundaries.
+// One worker thread runs Predictor::adapt of the node's own predictor for queued requests, one
+// at a time: the adapted predictor is of the same kind (the node's Eigen path). Only b and the
+// decoder adapt (scope "latent" or "decoder"), never the policy's encoder: the subject's
+// encoder state, kept by the node's own Predictor, is then valid for the adapted one, so the
+// subject switches without re-reading its history. The SubjectTracker polls finished results
+// at window boundaries.
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
-#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "stylecast/model/motion_model.hpp"
+#include "stylecast/model/adapt_options.hpp"
 #include "stylecast/runtime/predictor.hpp"
 
 namespace stylecast::runtime {
@@ -39,12 +39,9 @@ struct AdaptResult {
 
 class StyleAdapter {
  public:
-  /// Builds a Predictor of a model with the node's backend (the node's own one too).
-  using MakePredictor = std::function<std::unique_ptr<Predictor>(std::shared_ptr<const model::MotionModel>)>;
-
+  /// Adapts copies of `base` (the node's predictor).
   /// @throws std::invalid_argument when options.scope is "policy" (the encoder must stay shared).
-  StyleAdapter(std::shared_ptr<const model::MotionModel> model, model::AdaptOptions options, MakePredictor make,
-               std::size_t max_queued = 8);
+  StyleAdapter(std::shared_ptr<const Predictor> base, model::AdaptOptions options, std::size_t max_queued = 8);
   ~StyleAdapter();  ///< finishes the adaptation in progress, drops the queue, joins
   StyleAdapter(const StyleAdapter&) = delete;
   StyleAdapter& operator=(const StyleAdapter&) = delete;
@@ -58,14 +55,13 @@ class StyleAdapter {
   std::size_t adapted_bytes() const { return adapted_bytes_; }
   const model::AdaptOptions& options() const { return options_; }
   /// Shortest demonstration adapted to; shorter ones get b alone.
-  int min_demo_frames() const { return options_.min_demo_frames(model_->info().config.window); }
+  int min_demo_frames() const { return options_.min_demo_frames(base_->window()); }
 
  private:
   void run();
 
-  std::shared_ptr<const model::MotionModel> model_;
+  std::shared_ptr<const Predictor> base_;
   model::AdaptOptions options_;
-  MakePredictor make_;
   std::size_t max_queued_;
   std::size_t adapted_bytes_ = 0;
   std::mutex mutex_;

@@ -1,12 +1,10 @@
-#include "stylecast/model/parameters.hpp"
-
 #include "internal/model_impl.hpp"
 
 namespace stylecast::model {
 
-std::map<std::string, Eigen::MatrixXf> export_parameters(const MotionModel& model) {
-  std::map<std::string, Eigen::MatrixXf> out;
-  for (const auto& [name, tensor] : model.impl().named_parameters()) {
+ParameterMap MotionModel::parameters() const {
+  ParameterMap out;
+  for (const auto& [name, tensor] : impl_->named_parameters()) {
     torch::Tensor t = tensor.detach().to(torch::kFloat32).contiguous();
     const long rows = t.dim() >= 1 ? t.size(0) : 1;
     const long cols = t.dim() == 2 ? t.size(1) : 1;

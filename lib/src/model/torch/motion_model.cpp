@@ -48,13 +48,6 @@ int modelled_index(const std::vector<int>& dims, int k) {
 
 }  // namespace
 
-std::uint64_t skeleton_signature(const kinematics::Skeleton& skeleton) {
-  kinematics::Skeleton s = skeleton;
-  if (s.translation_joint >= 0 && s.translation_joint < s.joint_count())
-    s.offsets[s.translation_joint] = Eigen::Vector3d::Zero();
-  return s.stable_id();
-}
-
 void set_inference_threads(int threads) { torch::set_num_threads(std::max(1, threads)); }
 
 // ---------------------------------------------------------------------------------------
@@ -198,23 +191,6 @@ torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {
 torch::Tensor MotionModel::Impl::demo_tensor(const PoseSequence& demo_in) const {
   const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info.config.demo_length);
   return modelled(model_rows(demo_in.topRows(L), 0, nullptr)).unsqueeze(0);
-}
-
-PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
-                        kinematics::CanonicalFrame* frame, const std::vector<Eigen::Quaterniond>* reference_quaternions) {
-  PoseSequence rows = info.config.canonicalise ? kinematics::to_local(info.skeleton, poses, reference, frame) : poses;
-  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, false);
-  else if (!info.normalisation.rotation_references.empty())
-    kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
-  return rows;
-}
-
-PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
-                        const std::vector<Eigen::Quaterniond>* reference_quaternions) {
-  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, true);
-  else if (!info.normalisation.rotation_references.empty())
-    kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
-  return info.config.canonicalise ? kinematics::from_local(info.skeleton, rows, frame) : rows;
 }
 
 PoseSequence MotionModel::Impl::model_rows(const PoseSequence& poses, Eigen::Index reference,
@@ -388,23 +364,15 @@ PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorX
 // Model directory (model.json: model_json.cpp)
 
 void MotionModel::save(const std::filesystem::path& dir) const {
+  const ParameterMap portable = parameters();
   write_network_directory(dir, "model.json", model_info_to_json(impl_->info, parameter_count()), impl_->named_parameters(),
-                          "model");
+                          "model", [&](const std::filesystem::path& bin) {
+                            write_weights_file(bin, portable, parameter_shapes(impl_->info));
+                          });
 }
 
 MotionModel MotionModel::load(const std::filesystem::path& dir) {
-  const auto json_path = dir / "model.json";
-  if (!std::filesystem::is_directory(dir)) throw InputError(dir.string(), "model directory not found");
-  std::ifstream is(json_path);
-  if (!is) throw InputError(json_path.string(), "cannot open (a model directory holds model.json and weights.pt)");
-  ModelInfo info;
-  try {
-    info = model_info_from_json(json::parse(is));
-  } catch (const json::exception& e) {
-    throw InputError(json_path.string(), std::string("corrupt model metadata: ") + e.what());
-  } catch (const std::invalid_argument& e) {
-    throw InputError(json_path.string(), std::string("invalid model metadata: ") + e.what());
-  }
+  ModelInfo info = read_model_info(dir);
   auto impl = std::make_unique<Impl>(std::move(info), 1);
   impl->source = dir;
   read_weights(dir / "weights.pt", impl->named_parameters(), "model.json");

@@ -9,7 +9,8 @@
 namespace stylecast::model {
 
 void write_network_directory(const std::filesystem::path& dir, const std::string& metadata_name,
-                             const nlohmann::json& metadata, const NamedTensors& parameters, const std::string& kind) {
+                             const nlohmann::json& metadata, const NamedTensors& parameters, const std::string& kind,
+                             const std::function<void(const std::filesystem::path&)>& write_portable) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError(dir.string(), "cannot create the " + kind + " directory: " + ec.message());
@@ -27,8 +28,11 @@ void write_network_directory(const std::filesystem::path& dir, const std::string
   } catch (const c10::Error& e) {
     throw InputError(weights_path.string(), std::string("cannot write: ") + e.what_without_backtrace());
   }
+  const auto portable_tmp = dir / "weights.bin.tmp";
+  if (write_portable) write_portable(portable_tmp);
   std::filesystem::rename(metadata_tmp, metadata_path, ec);
   if (!ec) std::filesystem::rename(weights_tmp, weights_path, ec);
+  if (!ec && write_portable) std::filesystem::rename(portable_tmp, dir / "weights.bin", ec);
   if (ec) throw InputError(dir.string(), "cannot move the " + kind + " files into place: " + ec.message());
 }
 

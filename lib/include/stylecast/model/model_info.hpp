@@ -1,0 +1,89 @@
+#pragma once
+// What a model directory's model.json says of a trained network (architecture, time scales,
+// skeleton, normalisation), and the conversion of world poses into the rows its networks
+// read. Free of libtorch, implemented in stylecast_model_core: the node uses it without torch.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "stylecast/kinematics/pose_vector.hpp"
+#include "stylecast/kinematics/skeleton.hpp"
+
+namespace stylecast::model {
+
+using kinematics::PoseSequence;
+
+/// Architecture and the time scales the model was trained on (frames at the model's rate).
+struct ModelConfig {
+  int hidden = 256;           ///< policy encoder GRU and decoder GRUCell width
+  int behavior_hidden = 128;  ///< behavior encoder GRU width
+  int latent = 32;            ///< dimension of b
+  int history = 50;           ///< frames of pose history the policy encoder summarises
+  int window = 10;            ///< m: frames the decoder emits per window
+  int horizon = 25;           ///< frames the training loss covers (rolled out window after window)
+  int demo_length = 50;       ///< L: maximum demonstration frames the behavior encoder reads
+  int demo_min = 25;          ///< shortest demonstration used in training
+  /// Root position and heading relative to the last observed frame, in the local-motion layout
+  /// (kinematics::to_local): pose features without the trajectory, velocities in each frame's
+  /// own heading frame. Every input is then frame-invariant and the policy encoder advances one
+  /// GRU step per observed frame (the node's incremental path). `local_motion` must equal it:
+  /// the first Bandai-Namco models canonicalised without it (re-encoding every window) and are
+  /// no longer read.
+  bool canonicalise = false;
+  bool local_motion = false;
+  bool drop_global = false;   ///< dims 0-5 (global translation, rotation) held, not modelled
+  /// The longest history the policy encoder was trained on (train.history_max; 0: `history`
+  /// alone). The node's encoder must see what training saw: a model trained on one length
+  /// reads exactly its last `history` frames for every window (re-encoded); one trained on a
+  /// range of lengths advances one GRU step per observed frame and runs on.
+  int history_max = 0;
+
+  /// Whether the node's policy encoder runs on frame by frame (see history_max).
+  bool encoder_runs_on() const { return history_max > history; }
+};
+
+/// Which pose dimensions are modelled and how they are scaled.
+struct Normalisation {
+  std::vector<int> dims;         ///< modelled indices into the pose vector (ascending)
+  Eigen::VectorXf mean;          ///< per modelled dim, pose units
+  Eigen::VectorXf std;           ///< per modelled dim (floored), pose units
+  Eigen::VectorXf velocity_std;  ///< per modelled dim (floored), pose units per frame
+  /// Per joint: the networks see its rotation relative to this one (kinematics::
+  /// relative_to_references); empty: absolute (models/h36m).
+  std::vector<Eigen::Vector3d> rotation_references;
+};
+
+struct ModelInfo {
+  int format_version = 1;
+  kinematics::Skeleton skeleton;
+  double frame_time_s = 1.0 / 25.0;
+  ModelConfig config;
+  Normalisation normalisation;
+  /// Free-form JSON text (data, hyper-parameters, steps, losses, wall time); "{}" if none.
+  std::string training_json = "{}";
+
+  int pose_dim() const { return kinematics::pose_dim(skeleton.joint_count()); }
+  /// Width of the rows the networks' dims index: pose_dim, or local_dim with local motion.
+  int model_dim() const { return config.canonicalise ? kinematics::local_dim(skeleton.joint_count()) : pose_dim(); }
+};
+
+/// World poses (pose_dim wide) -> the rows the networks' dims index (model_dim wide):
+/// canonicalised to row `reference` (canonicalise), in the local-motion layout (local_motion),
+/// joint rotations relative to the references (when set). `frame` receives the reference's
+/// canonical frame. The trainer, the libtorch path and the Eigen path all convert here.
+/// `reference_quaternions`: the rotation references as quaternions, when a hot path keeps them.
+PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
+                        kinematics::CanonicalFrame* frame,
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
+/// Inverse of model_rows: generated rows back to world poses.
+PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
+
+/// Identity of a skeleton for a model: Skeleton::stable_id with the translation joint's
+/// offset ignored (its position channels replace it; Bandai-Namco files differ there by
+/// actor). Two skeletons with the same signature share one pose layout and bone lengths.
+std::uint64_t skeleton_signature(const kinematics::Skeleton& skeleton);
+
+}  // namespace stylecast::model
