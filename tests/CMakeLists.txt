@@ -144,3 +144,10 @@ stylecast_integration_test(test_delivery transport/delivery_test.cpp TIMEOUT 300
   LIBS stylecast_transport RUNS delivery_publisher)
 # The handshake tests in tests/unit/transport play raw libzmq peers (PLAIN, forged keys).
 target_link_libraries(test_transport PRIVATE cppzmq)
+
+# Deployment: the node, the simulator and the front end load no libtorch, and only libraries of
+# the Debian packages in scripts/robot-packages (the README's robot install line).
+add_test(NAME deploy_robot_runtime
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/robot_runtime_check.sh
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR}/scripts/robot-packages ${CMAKE_SOURCE_DIR}/README.md)
+set_tests_properties(deploy_robot_runtime PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 60)

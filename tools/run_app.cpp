@@ -1,0 +1,26 @@
+#include <iostream>
+
+#include "commands.hpp"
+#include "stylecast/common/cli.hpp"
+#include "stylecast/common/error.hpp"
+
+namespace stylecast::tools {
+
+int run_app(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli::report(app, e, "stylecast");  // --help: 0; usage errors: one line, 2
+  } catch (const InputError& e) {
+    std::cerr << "stylecast: " << e.what() << "\n";
+    return 1;
+  } catch (const ExitRequest& e) {
+    return e.code;
+  } catch (const std::exception& e) {
+    std::cerr << "stylecast: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace stylecast::tools
