@@ -40,6 +40,7 @@ if(STYLECAST_FUZZ)
   endif()
 endif()
 
+include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -47,6 +48,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(cppzmq REQUIRED)
+find_package(ZLIB REQUIRED)  # weights.bin and weights.pt CRCs (lib), and their tests
 
 # Where the tests and benchmarks look for ../shared/data (overridable, e.g. for a fetched copy).
 set(STYLECAST_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Motion data root (bandai2/, h36m/)")
@@ -56,6 +58,8 @@ add_subdirectory(lib)
 add_subdirectory(tools)
 add_subdirectory(sim)
 add_subdirectory(node)
+# cmake --install, find_package(stylecast), pkg-config, CPack's Debian packages (cmake/install.cmake).
+include(cmake/install.cmake)
 
 if(STYLECAST_BUILD_TESTS)
   enable_testing()

@@ -9,7 +9,8 @@ function(stylecast_area target)
     list(APPEND sources ${dir_sources})
   endforeach()
   add_library(${target} STATIC ${sources})
-  target_include_directories(${target} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${target} PUBLIC ${A_DEPS} PRIVATE ${A_PRIVATE_DEPS})
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
@@ -39,7 +40,6 @@ stylecast_area(stylecast_render DIRS render DEPS stylecast_motion PRIVATE_DEPS P
 # zlib: CRC-32 of weights.bin, and weights.pt's ZIP structure and CRCs checked before libtorch
 # reads it (weights_archive.hpp).
 find_package(Torch REQUIRED)
-find_package(ZLIB REQUIRED)
 stylecast_area(stylecast_model_core DIRS model DEPS stylecast_motion
                PRIVATE_DEPS nlohmann_json::nlohmann_json ZLIB::ZLIB)
 stylecast_area(stylecast_model DIRS model/torch DEPS stylecast_model_core stylecast_data

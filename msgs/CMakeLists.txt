@@ -36,7 +36,8 @@ add_custom_command(
 
 add_library(stylecast_msgs STATIC ${cpp_sources} ${cpp_headers})
 # SYSTEM: users of the messages get no warnings from generated headers.
-target_include_directories(stylecast_msgs SYSTEM PUBLIC ${gen_dir})
+target_include_directories(stylecast_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${gen_dir}>
+                                                         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(stylecast_msgs PUBLIC protobuf::libprotobuf)
 set_target_properties(stylecast_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -51,3 +52,17 @@ add_custom_command(
   COMMENT "protoc: Python for stylecast/msgs"
   VERBATIM)
 add_custom_target(stylecast_msgs_python ALL DEPENDS ${python_sources})
+
+# The schemas as one binary FileDescriptorSet (imports included), for tools that decode the
+# messages without generated code (MCAP readers, Foxglove); installed with the .proto files.
+set(descriptor_set ${CMAKE_CURRENT_BINARY_DIR}/stylecast_msgs.fds)
+add_custom_command(
+  OUTPUT ${descriptor_set}
+  COMMAND protobuf::protoc ${protoc_paths} --include_imports --descriptor_set_out=${descriptor_set} ${proto_files}
+  DEPENDS ${proto_files} protobuf::protoc
+  COMMENT "protoc: descriptor set of stylecast/msgs"
+  VERBATIM)
+add_custom_target(stylecast_msgs_descriptor_set ALL DEPENDS ${descriptor_set})
+set(STYLECAST_MSGS_GEN_DIR ${gen_dir} PARENT_SCOPE)
+set(STYLECAST_MSGS_DESCRIPTOR_SET ${descriptor_set} PARENT_SCOPE)
+set(STYLECAST_MSGS_PYTHON_DIR ${python_dir} PARENT_SCOPE)

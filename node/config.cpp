@@ -146,8 +146,11 @@ std::string default_model_dir() {
   std::error_code ec;
   const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    const auto candidate = exe.parent_path() / ".." / ".." / "models" / "bandai-locomotion";
-    if (std::filesystem::exists(candidate / "model.json", ec)) return candidate.lexically_normal().string();
+    // Installed (PREFIX/bin/stylecast-node, PREFIX/share/stylecast/models), then the build tree
+    // (build/bin/stylecast-node beside the repository's models/).
+    for (const auto& candidate : {exe.parent_path() / ".." / "share" / "stylecast" / "models" / "bandai-locomotion",
+                                  exe.parent_path() / ".." / ".." / "models" / "bandai-locomotion"})
+      if (std::filesystem::exists(candidate / "model.json", ec)) return candidate.lexically_normal().string();
   }
   return STYLECAST_DEFAULT_MODEL;
 }

@@ -43,7 +43,7 @@ stylecast_unit_tests(data stylecast_data)
 stylecast_unit_tests(eval stylecast_eval)
 stylecast_unit_tests(model stylecast_model stylecast_train)  # the model tests train small models
 stylecast_unit_tests(train stylecast_train)
-target_link_libraries(test_model PRIVATE nlohmann_json::nlohmann_json)  # edits model.json in a test
+target_link_libraries(test_model PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)  # edits model.json, weights.bin
 stylecast_unit_tests(tools stylecast_motion)
 if(TARGET test_tools)
   # The tools tests run build/bin/stylecast and read its --json output.
@@ -151,3 +151,13 @@ add_test(NAME deploy_robot_runtime
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/robot_runtime_check.sh
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${CMAKE_SOURCE_DIR}/scripts/robot-packages ${CMAKE_SOURCE_DIR}/README.md)
 set_tests_properties(deploy_robot_runtime PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 60)
+
+# Installing: cmake --install into a temporary prefix, examples/cpp built against it with
+# find_package(stylecast) and run against the installed node; CPack's Debian packages.
+add_test(NAME install_downstream
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/install_downstream_check.sh
+                 ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${STYLECAST_DATA_DIR})
+set_tests_properties(install_downstream PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 180)
+add_test(NAME debian_packages
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/debian_package_check.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(debian_packages PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 180)
