@@ -13,18 +13,27 @@ grep -qF "apt-get install --no-install-recommends $pkgs" "$readme" ||
 closure=$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts --no-breaks --no-replaces \
           --no-enhances $pkgs | grep '^[a-z0-9]' | sort -u)
 status=0
+# Every library the three binaries load, and what dpkg says owns each (one dpkg -S for all).
+# dpkg knows a file by the path its package ships it at: with a merged /usr that may be
+# /lib/... or /usr/lib/..., and the name ldd gives may be a symlink to the file.
+candidates() {  # LIB: the paths dpkg may know it by
+  real=$(readlink -f "$1")
+  printf '%s\n' "$1" "$real" "${real#/usr}" "/usr$1" "$(dirname "$1")/$(basename "$real")"
+}
+all_libs=$(for b in stylecast-node stylecast-sim stylecast; do ldd "$bin/$b" | awk '/=>/ {print $3}'; done | sort -u)
+owners=$(for lib in $all_libs; do candidates "$lib"; done | sort -u | xargs dpkg -S 2>/dev/null || true)
+owner_of() {  # LIB -> package, or nothing
+  for path in $(candidates "$1"); do
+    pkg=$(echo "$owners" | awk -v p="$path" -F': ' '$2 == p {print $1; exit}' | cut -d: -f1)
+    [ -n "$pkg" ] && { echo "$pkg"; return; }
+  done
+}
 for b in stylecast-node stylecast-sim stylecast; do
   libs=$(ldd "$bin/$b")
   if echo "$libs" | grep -E 'libtorch|libc10'; then echo "FAIL: $b loads libtorch"; status=1; fi
   if echo "$libs" | grep 'not found'; then echo "FAIL: $b has unresolved libraries"; status=1; fi
   for lib in $(echo "$libs" | awk '/=>/ {print $3}'); do
-    # dpkg knows a file by the path its package ships it at: with a merged /usr that may be
-    # /lib/... or /usr/lib/..., and the name ldd gives may be a symlink to the file.
-    pkg=""
-    real=$(readlink -f "$lib")
-    for path in "$lib" "$real" "${real#/usr}" "/usr${lib}" "$(dirname "$lib")/$(basename "$real")"; do
-      pkg=$(dpkg -S "$path" 2>/dev/null | head -1 | cut -d: -f1) && [ -n "$pkg" ] && break
-    done
+    pkg=$(owner_of "$lib")
     case "$pkg" in
       "") echo "FAIL: $b loads $lib, which no Debian package owns"; status=1 ;;
       libasan*|libubsan*|liblsan*) ;;  # the sanitizer build's runtime, not a deployment's
