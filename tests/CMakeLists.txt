@@ -154,9 +154,15 @@ set_tests_properties(deploy_robot_runtime PROPERTIES SKIP_RETURN_CODE 77 LABELS 
 
 # Installing: cmake --install into a temporary prefix, examples/cpp built against it with
 # find_package(stylecast) and run against the installed node; CPack's Debian packages.
+# The example is compiled as this build was: the same compiler, and the sanitizers when the
+# installed libraries carry them.
+set(example_flags "")
+if(STYLECAST_SANITIZE)
+  set(example_flags "-fsanitize=address,undefined")
+endif()
 add_test(NAME install_downstream
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/install_downstream_check.sh
-                 ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${STYLECAST_DATA_DIR})
+                 ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${STYLECAST_DATA_DIR} ${CMAKE_CXX_COMPILER} "${example_flags}")
 set_tests_properties(install_downstream PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 180)
 add_test(NAME debian_packages
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/deploy/debian_package_check.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})

@@ -3,9 +3,11 @@
 # with find_package(stylecast), checks the pkg-config file, then runs the installed simulator
 # and node (the node's default model found under PREFIX/share) and the downstream program,
 # which must receive windows from the live node. Bounded; every process it starts is stopped.
-# Usage: install_downstream_check.sh BUILD_DIR SOURCE_DIR DATA_DIR. Exit 77 without the data.
+# Usage: install_downstream_check.sh BUILD_DIR SOURCE_DIR DATA_DIR [CXX [CXXFLAGS]]: CXX and
+# CXXFLAGS compile the example as the installed libraries were (the sanitizer build's flags).
+# Exit 77 without the data.
 set -euo pipefail
-build=$1 source=$2 data=$3
+build=$1 source=$2 data=$3 cxx=${4:-c++} cxxflags=${5:-}
 take=$(ls "$data"/bandai2/dataset-2_walk_normal_*.bvh 2>/dev/null | head -1 || true)
 [ -n "$take" ] || { echo "no Bandai-Namco takes in $data/bandai2: skipped"; exit 77; }
 work=$(mktemp -d "${TMPDIR:-/tmp}/stylecast-install.XXXXXX")
@@ -29,7 +31,8 @@ pc() { PKG_CONFIG_PATH=$prefix/lib/pkgconfig pkg-config "$@" stylecast; }
 [ -e "$(pc --variable=includedir)/stylecast/transport/socket.hpp" ] && [ -e "$(pc --variable=libdir)/libstylecast_transport.a" ] &&
   pc --libs | grep -q -- "-lstylecast_transport" || { echo "FAIL: pkg-config stylecast gives '$(pc --cflags --libs)'"; exit 1; }
 
-cmake -S "$source/examples/cpp" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix" > "$work/example-configure.log" ||
+cmake -S "$source/examples/cpp" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \
+  -DCMAKE_CXX_FLAGS="$cxxflags" -DCMAKE_EXE_LINKER_FLAGS="$cxxflags" > "$work/example-configure.log" ||
   { cat "$work/example-configure.log"; echo "FAIL: find_package(stylecast) in examples/cpp"; exit 1; }
 cmake --build "$work/example" -j2 > "$work/example-build.log" ||
   { tail -30 "$work/example-build.log"; echo "FAIL: building examples/cpp against the prefix"; exit 1; }
