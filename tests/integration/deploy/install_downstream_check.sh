@@ -37,6 +37,10 @@ cmake -S "$source/examples/cpp" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix"
 cmake --build "$work/example" -j2 > "$work/example-build.log" ||
   { tail -30 "$work/example-build.log"; echo "FAIL: building examples/cpp against the prefix"; exit 1; }
 
+# A sanitizer build's example is not one of this project's executables, which carry the leak
+# suppressions of the uninstrumented third-party libraries (tests/sanitizers): give it them.
+[ -z "$cxxflags" ] || export LSAN_OPTIONS="suppressions=$source/tests/sanitizers/lsan.supp:print_suppressions=0"
+
 wait_for_file() {  # FILE SECONDS
   for _ in $(seq $(( $2 * 10 ))); do [ -s "$1" ] && return 0; sleep 0.1; done
   echo "FAIL: $1 not written within $2 s"; return 1
