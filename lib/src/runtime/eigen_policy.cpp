@@ -65,15 +65,8 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
 
   AdaptedPredictor adapt(const PoseSequence& demo, const model::AdaptOptions& options) const override {
     NetworkAdaptation a = adapt_network(*this, demo, options);
-    AdaptedPredictor out;
-    out.predictor = std::make_unique<EigenPredictor>(a.network, id_, threads_);
-    out.b = std::move(a.b);
-    out.steps = a.steps;
-    out.episodes = a.episodes;
-    out.loss_before = a.loss_before;
-    out.loss_after = a.loss_after;
-    out.seconds = a.seconds;
-    return out;
+    auto predictor = std::make_unique<EigenPredictor>(a.network, id_, threads_);
+    return adapted_predictor(std::move(predictor), std::move(a));
   }
   std::size_t parameter_bytes() const override { return parameter_count_ * sizeof(float); }
 

@@ -40,6 +40,21 @@ struct AdaptedPredictor {
   double seconds = 0;
 };
 
+/// `predictor` with the figures of an adaptation result (model::Adaptation, or the Eigen
+/// path's): steps, episodes, losses, seconds and b.
+template <typename Result>
+AdaptedPredictor adapted_predictor(std::unique_ptr<Predictor> predictor, Result&& a) {
+  AdaptedPredictor out;
+  out.predictor = std::move(predictor);
+  out.b = std::move(a.b);
+  out.steps = a.steps;
+  out.episodes = a.episodes;
+  out.loss_before = a.loss_before;
+  out.loss_after = a.loss_after;
+  out.seconds = a.seconds;
+  return out;
+}
+
 /// What the node needs of a model. Implementations are immutable after construction and
 /// safe to call from one thread at a time.
 class Predictor {

@@ -35,15 +35,8 @@ class TorchPredictor final : public Predictor {
   }
   AdaptedPredictor adapt(const PoseSequence& demo, const model::AdaptOptions& options) const override {
     model::Adaptation a = model_->adapt(demo, options);
-    AdaptedPredictor out;
-    out.predictor = std::make_unique<TorchPredictor>(std::make_shared<const model::MotionModel>(std::move(a.model)), id_);
-    out.b = std::move(a.b);
-    out.steps = a.steps;
-    out.episodes = a.episodes;
-    out.loss_before = a.loss_before;
-    out.loss_after = a.loss_after;
-    out.seconds = a.seconds;
-    return out;
+    auto model = std::make_shared<const model::MotionModel>(std::move(a.model));
+    return adapted_predictor(std::make_unique<TorchPredictor>(std::move(model), id_), std::move(a));
   }
   std::size_t parameter_bytes() const override {
     return static_cast<std::size_t>(model_->parameter_count()) * sizeof(float);
