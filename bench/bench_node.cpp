@@ -4,7 +4,7 @@
 //     the incremental libtorch path (MotionModel::observe/rollout(state)) and the Eigen path
 //     (observe + rollout, batch 1), for the locomotion model and the H3.6M model; the behavior
 //     encoder, and adaptation to a 2-s demonstration on both paths;
-//  2. end-to-end latency over loopback TCP: stylecast-sim publishes a take at 30 Hz, stylecast-node
+//  2. end-to-end latency over loopback TCP and over ipc://: stylecast-sim publishes a take at 30 Hz, stylecast-node
 //     (K = 1) predicts, a subscriber here receives: sim publish_time of the last observed frame
 //     to the prediction's receipt, p50/p99/max;
 //  3. capacity: subjects at 30 fps served with a fresh window every frame (K = 1): per frame
@@ -228,14 +228,19 @@ std::string read_endpoint(const fs::path& file, std::chrono::seconds timeout) {
   throw InputError(file.string(), "no endpoint written within the timeout (did the process start?)");
 }
 
-void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& take, double seconds) {
-  const fs::path work = fs::temp_directory_path() / ("bench_node_" + std::to_string(::getpid()));
+/// `transport`: "tcp" (loopback) or "ipc" (Unix domain sockets in a scratch directory).
+void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& take, double seconds,
+               const std::string& transport) {
+  const fs::path work = fs::temp_directory_path() / ("bench_node_" + std::to_string(::getpid()) + "_" + transport);
   fs::create_directories(work);
+  const bool ipc = transport == "ipc";
+  const std::string sim_pub = ipc ? "ipc://" + (work / "sim.sock").string() : "tcp://127.0.0.1:*";
+  const std::string node_pub = ipc ? "ipc://" + (work / "node.sock").string() : "tcp://127.0.0.1:*";
   test::ChildProcess sim({(bin / "stylecast-sim").string(), "--bvh", take.string(), "--loop", "--subject", "walker",
-                          "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (work / "sim.ep").string(), "--quiet"},
+                          "--pub", sim_pub, "--endpoint-file", (work / "sim.ep").string(), "--quiet"},
                          work / "sim.out", work / "sim.err");
   const std::string sim_ep = read_endpoint(work / "sim.ep", std::chrono::seconds(10));
-  test::ChildProcess node({(bin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
+  test::ChildProcess node({(bin / "stylecast-node").string(), "--sub", sim_ep, "--pub", node_pub,
                            "--endpoint-file", (work / "node.ep").string(), "--model", model_dir.string(), "--stride",
                            "1", "--quiet"},
                           work / "node.out", work / "node.err");
@@ -270,8 +275,8 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
   node.send_signal(SIGINT);
   node.wait_for_exit(std::chrono::seconds(5));
   const auto p = percentiles(latency_us), c = percentiles(compute_us);
-  std::printf("  %zu windows: sim publish -> prediction received  p50 %7.1f us  p99 %7.1f us  max %7.1f us\n", p.n,
-              p.p50, p.p99, p.max);
+  std::printf("  %s %zu windows: sim publish -> prediction received  p50 %7.1f us  p99 %7.1f us  max %7.1f us\n",
+              transport.c_str(), p.n, p.p50, p.p99, p.max);
   std::printf("  %-14s (node's compute_latency, receipt -> publish:         p50 %7.1f us  p99 %7.1f us)\n", "",
               c.p50, c.p99);
   fs::remove_all(work);
@@ -393,8 +398,10 @@ int main(int argc, char** argv) {
   if (compute_only) return 0;
 
   if (!skip_e2e) {
-    std::printf("\n2. end-to-end over loopback TCP, 30 Hz, one subject, K = 1 (%.0f s)\n", e2e_seconds);
-    bench_e2e(bin, model_dir, take, e2e_seconds);
+    std::printf("\n2. end-to-end over loopback TCP and over ipc://, 30 Hz, one subject, K = 1 (%.0f s each)\n",
+                e2e_seconds);
+    bench_e2e(bin, model_dir, take, e2e_seconds, "tcp");
+    bench_e2e(bin, model_dir, take, e2e_seconds, "ipc");
   }
 
   std::printf("\n3. capacity: a fresh window every frame (K = 1) for every subject; tick = decode all frames +\n"
