@@ -31,7 +31,8 @@ if(STYLECAST_SANITIZE)
   add_library(stylecast_sanitizer_options OBJECT tests/sanitizers/default_options.cpp)
   target_compile_definitions(stylecast_sanitizer_options PRIVATE
     STYLECAST_SANITIZER_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tests/sanitizers")
-  link_libraries($<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:stylecast_sanitizer_options>)
+  # BUILD_INTERFACE: not part of what an installed static library asks its users to link.
+  link_libraries($<BUILD_INTERFACE:$<$<STREQUAL:$<TARGET_PROPERTY:TYPE>,EXECUTABLE>:stylecast_sanitizer_options>>)
 endif()
 if(STYLECAST_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
