@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <fstream>
 #include <limits>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -86,6 +87,11 @@ MotionModel::Impl::Impl(ModelInfo info_in, std::uint64_t seed) : info(std::move(
     onehot_side = torch::zeros({dims});
     onehot_side[traj_side] = 1.0f;
   }
+  // torch's generator is global to the process: two models initialised at once (the ranks of
+  // a data-parallel run in one process, as DataParallel.TwoRanks* runs them) would draw from
+  // each other's seed. Found under ASan, where the two initialisations overlapped.
+  static std::mutex init_mutex;
+  std::lock_guard<std::mutex> lock(init_mutex);
   torch::manual_seed(seed);
   policy = PolicyNet(dims, info.config.hidden, info.config.latent);
   behavior = BehaviorEncoder(dims, info.config.behavior_hidden, info.config.latent);
