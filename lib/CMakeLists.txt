@@ -23,6 +23,9 @@ stylecast_area(stylecast_data DIRS data DEPS stylecast_motion)
 stylecast_area(stylecast_eval DIRS eval DEPS stylecast_data PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # ZeroMQ PUB/SUB, the wire codec, topics, message <-> pose conversions. ZeroMQ stays private.
 stylecast_area(stylecast_transport DIRS transport DEPS stylecast_motion stylecast_msgs PRIVATE_DEPS cppzmq)
+# Bags: stylecast topics in MCAP files (mcap.dev), written and read here (no MCAP library in
+# Debian); zstd compresses the chunks, zlib gives MCAP's CRC-32.
+stylecast_area(stylecast_bag DIRS bag DEPS stylecast_transport PRIVATE_DEPS zstd::libzstd_shared ZLIB::ZLIB)
 # Launch files (parsing, variables) and the process supervisor of `stylecast launch`.
 stylecast_area(stylecast_launch DIRS launch DEPS stylecast_motion PRIVATE_DEPS yaml-cpp)
 # Pictures: stick figures of motions over time and error-curve plots, PNG via cairo (private).

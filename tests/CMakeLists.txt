@@ -51,6 +51,7 @@ if(TARGET test_tools)
   target_link_libraries(test_tools PRIVATE nlohmann_json::nlohmann_json)
 endif()
 stylecast_unit_tests(transport stylecast_transport)
+stylecast_unit_tests(bag stylecast_bag ZLIB::ZLIB)  # zlib: the test checks the CRCs itself
 stylecast_unit_tests(runtime stylecast_runtime_torch)  # the Eigen path against libtorch
 stylecast_unit_tests(launch stylecast_launch)
 if(TARGET stylecast_node)

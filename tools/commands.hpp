@@ -21,6 +21,7 @@ void add_launch_commands(CLI::App& app);   // stylecast launch FILE.yaml [--dura
 void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --out FILE.png
 void add_keygen_command(CLI::App& app);    // stylecast keygen --out DIR --name NAME
 void add_proxy_command(CLI::App& app);     // stylecast proxy --sub EP ... --pub EP
+void add_bag_commands(CLI::App& app);      // stylecast bag record|info|play
 
 // In stylecast-ml (ml_main.cpp, libtorch), run by stylecast for these commands:
 void add_eval_commands(CLI::App& app);  // stylecast eval h36m ...

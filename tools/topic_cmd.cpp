@@ -1,7 +1,5 @@
 // stylecast topic list|echo|hz: look at the traffic of a running publisher (a node, the
 // simulator), like `ros2 topic` or `gz topic`.
-#include <netdb.h>
-
 #include <algorithm>
 #include <cctype>
 #include <chrono>
@@ -19,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "subscription.hpp"
 #include "stylecast/common/cli.hpp"
 #include "stylecast/common/stop_signal.hpp"
 #include "stylecast/transport/message_summary.hpp"
@@ -35,22 +34,10 @@ namespace tr = stylecast::transport;
 using Clock = std::chrono::steady_clock;
 using Json = nlohmann::ordered_json;
 
-// Exit codes shared by the three subcommands (and stated in their --help).
-constexpr int kExitBadEndpoint = 1;   // malformed endpoint or a transport failure
-constexpr int kExitBadArguments = 2;  // a topic filter that can match nothing
+// Exit codes shared by the three subcommands (and stated in their --help); 1 and 2 are
+// subscription.hpp's kExitBadEndpoint and kExitBadArguments.
 constexpr int kExitCountNotReached = 3;  // echo --count N with --duration: fewer arrived in time
 
-constexpr auto kPollInterval = std::chrono::milliseconds(100);   // longest wait before seeing Ctrl-C
-constexpr auto kSilenceHint = std::chrono::seconds(3);            // when "nothing received yet" is said
-
-// ---------------------------------------------------------------------------------------
-// Ctrl-C and SIGTERM: the process's stop flag (common/stop_signal.hpp), which the loops poll.
-
-class StopSignals {
- public:
-  StopSignals() { install_stop_handlers(); }
-  bool requested() const { return stop_requested().load(); }
-};
 
 // ---------------------------------------------------------------------------------------
 // Options, endpoint and topic filters
@@ -74,208 +61,16 @@ struct TopicOptions {
 };
 
 [[noreturn]] void fail(const TopicOptions& opt, int code, const std::string& message) {
-  std::cerr << "stylecast topic " << opt.command << ": " << message << "\n";
-  throw ExitRequest{code};
+  tools::fail("stylecast topic " + opt.command, code, message);
 }
 
-void check_endpoint(const TopicOptions& opt) {
-  const std::string& e = opt.endpoint;
-  auto starts_with = [&](const char* prefix) { return e.rfind(prefix, 0) == 0; };
-  if (starts_with("inproc://"))
-    fail(opt, kExitBadEndpoint, "endpoint '" + e + "': inproc:// only reaches sockets inside one process; use the "
-                                "tcp:// or ipc:// endpoint the publisher binds");
-  if (!starts_with("tcp://") && !starts_with("ipc://"))
-    fail(opt, kExitBadEndpoint, "endpoint '" + e + "': expected tcp://HOST:PORT or ipc://PATH, e.g. tcp://127.0.0.1:5555");
-  if (!starts_with("tcp://")) return;
-  if (e.find('*') != std::string::npos)
-    fail(opt, kExitBadEndpoint, "endpoint '" + e + "': a wildcard is for binding; give the port the publisher bound");
-  // ZeroMQ resolves and connects in the background, forever: check what it would not report.
-  std::string address = e.substr(6);
-  if (const std::size_t semicolon = address.rfind(';'); semicolon != std::string::npos)
-    address = address.substr(semicolon + 1);  // tcp://SOURCE;HOST:PORT
-  const std::size_t colon = address.rfind(':');
-  const std::string port = colon == std::string::npos ? "" : address.substr(colon + 1);
-  const bool numeric = !port.empty() && port.size() <= 5 && std::all_of(port.begin(), port.end(), [](unsigned char c) { return std::isdigit(c) != 0; });
-  if (!numeric || std::stoi(port) < 1 || std::stoi(port) > 65535)
-    fail(opt, kExitBadEndpoint, "endpoint '" + e + "': expected a port 1-65535 after the host, e.g. tcp://127.0.0.1:5555");
-  std::string host = address.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  addrinfo hints{};
-  hints.ai_family = AF_UNSPEC;
-  hints.ai_socktype = SOCK_STREAM;
-  addrinfo* found = nullptr;
-  const int error = getaddrinfo(host.c_str(), nullptr, &hints, &found);
-  if (found != nullptr) freeaddrinfo(found);
-  if (error != 0)
-    fail(opt, kExitBadEndpoint, "endpoint '" + e + "': cannot resolve host '" + host + "': " + gai_strerror(error));
+Subscription subscription_of(const TopicOptions& opt) {
+  return {"stylecast topic " + opt.command, {opt.endpoint}, opt.topics, opt.curve_key, opt.curve_server_key};
 }
 
-// A filter is a topic (pose/S1: exactly that one), a prefix ending in '/' (pose/: every
-// subject) or ending in '*' (pose/S1*: pose/S1, pose/S10, ...).
-struct TopicFilter {
-  std::string text;
-  bool prefix;
-};
+Connection open_subscriber(const TopicOptions& opt) { return tools::open_subscriber(subscription_of(opt)); }
 
-bool is_topic_kind(const std::string& kind) {
-  return std::any_of(std::begin(tr::kAllTopicKinds), std::end(tr::kAllTopicKinds),
-                     [&](tr::TopicKind k) { return tr::topic_prefix(k) == kind + "/"; });
-}
-
-TopicFilter parse_filter(const TopicOptions& opt, const std::string& text) {
-  const std::string kinds = "pose, skeleton, style, prediction, status";
-  const bool star = !text.empty() && text.back() == '*';
-  const std::string stem = star ? text.substr(0, text.size() - 1) : text;
-  if (star || stem.empty() || stem.back() == '/') {
-    const std::size_t slash = stem.find('/');
-    if (slash != std::string::npos) {
-      const std::string kind = stem.substr(0, slash);
-      if (!is_topic_kind(kind)) fail(opt, kExitBadArguments, "topic '" + text + "': unknown kind '" + kind + "' (" + kinds + ")");
-      if (stem.find('/', slash + 1) != std::string::npos)
-        fail(opt, kExitBadArguments, "topic '" + text + "': names cannot contain '/'");
-    }
-    return {stem, true};
-  }
-  if (!tr::parse_topic(text)) {
-    const std::size_t slash = text.find('/');
-    const std::string kind = text.substr(0, slash);
-    if (slash == std::string::npos || !is_topic_kind(kind))
-      fail(opt, kExitBadArguments,
-           "topic '" + text + "': give KIND/NAME (pose/S1), a prefix ending in '/' (pose/) or in '*' (pose/S1*); kinds: " +
-               kinds);
-    fail(opt, kExitBadArguments,
-         "topic '" + text + "': invalid name '" + text.substr(slash + 1) + "' (1-64 characters of [A-Za-z0-9_.-])");
-  }
-  return {text, false};
-}
-
-std::string filters_text(const TopicOptions& opt) {
-  if (opt.topics.empty()) return "all topics";
-  std::string out;
-  for (const std::string& t : opt.topics) out += (out.empty() ? "" : " ") + t;
-  return out;
-}
-
-// The subscriber and, when it is a CURVE server, the authenticator it needs (destroyed after it).
-struct Connection {
-  std::unique_ptr<tr::ZapAuthenticator> authenticator;
-  tr::Subscriber subscriber;
-};
-
-// CURVE roles: with --curve-server-key this side is a client of the publisher (a node's PUB);
-// its own key is --curve-key or, without one, a fresh key pair (enough for a node that admits
-// any subscriber). With --curve-key alone it is a server, as the node is towards publishers: a
-// CURVE publisher such as stylecast-sim only talks to the holder of the key it was given, and
-// whoever holds that key may listen; any client is admitted.
-tr::SocketOptions socket_options(const TopicOptions& opt, tr::Context& context,
-                                 std::unique_ptr<tr::ZapAuthenticator>& authenticator) {
-  tr::SocketOptions options;
-  if (opt.curve_key.empty() && opt.curve_server_key.empty()) return options;
-  const tr::CurveKeyPair own = opt.curve_key.empty() ? tr::generate_curve_key_pair() : tr::load_key_pair(opt.curve_key);
-  if (!opt.curve_server_key.empty()) {
-    options.curve = tr::curve_client_options(own, tr::load_public_key(opt.curve_server_key));
-  } else {
-    options.curve = tr::curve_server_options(own, tr::kPublisherDomain);
-    authenticator = std::make_unique<tr::ZapAuthenticator>(
-        context, std::vector<tr::ZapAuthenticator::Policy>{{std::string(tr::kPublisherDomain), std::nullopt}});
-  }
-  return options;
-}
-
-// Connects and subscribes; exits 1 (bad endpoint) or 2 (bad filter) with a message.
-Connection open_subscriber(const TopicOptions& opt) {
-  check_endpoint(opt);
-  std::vector<TopicFilter> filters;
-  for (const std::string& t : opt.topics) filters.push_back(parse_filter(opt, t));
-  if (filters.empty()) filters.push_back({"", true});
-  try {
-    tr::Context context;
-    std::unique_ptr<tr::ZapAuthenticator> authenticator;
-    const tr::SocketOptions options = socket_options(opt, context, authenticator);
-    tr::Subscriber subscriber(context, options);
-    subscriber.connect(opt.endpoint);
-    for (const TopicFilter& f : filters) {
-      if (f.prefix)
-        subscriber.subscribe_prefix(f.text);
-      else
-        subscriber.subscribe(f.text);
-    }
-    return Connection{std::move(authenticator), std::move(subscriber)};
-  } catch (const tr::TransportError& e) {
-    fail(opt, kExitBadEndpoint, "cannot connect to '" + opt.endpoint + "': " + e.what());
-  }
-}
-
-// ---------------------------------------------------------------------------------------
-// The receive loop shared by the subcommands
-
-struct Received {
-  Clock::time_point steady_time;
-  std::chrono::system_clock::time_point wall_time;
-  tr::Multipart frames;
-  Result<tr::Envelope, tr::DecodeFailure> decoded;
-};
-
-class ReceiveLoop {
- public:
-  ReceiveLoop(const TopicOptions& opt, tr::Subscriber& subscriber) : opt_(opt), subscriber_(subscriber) {
-    start_ = Clock::now();
-    deadline_ = opt.duration_s > 0 ? start_ + std::chrono::duration_cast<Clock::duration>(
-                                                  std::chrono::duration<double>(opt.duration_s))
-                                   : Clock::time_point::max();
-  }
-
-  /// Waits until `until` (at most kPollInterval) for a message. nullopt when none came; `done()`
-  /// says whether to stop.
-  std::optional<Received> next(Clock::time_point until = Clock::time_point::max()) {
-    const Clock::time_point now = Clock::now();
-    warn_if_silent(now);
-    const Clock::time_point limit = std::min({until, deadline_, now + kPollInterval});
-    const auto timeout = std::chrono::ceil<std::chrono::milliseconds>(std::max(limit - now, Clock::duration::zero()));
-    std::optional<tr::Multipart> frames;
-    try {
-      frames = subscriber_.receive_raw(timeout);
-    } catch (const tr::TransportError& e) {
-      fail(opt_, kExitBadEndpoint, std::string("receive from '") + opt_.endpoint + "': " + e.what());
-    }
-    warn_if_handshake_failed();
-    if (!frames) return std::nullopt;
-    ++received_;
-    auto decoded = tr::decode(*frames);
-    return Received{Clock::now(), std::chrono::system_clock::now(), std::move(*frames), std::move(decoded)};
-  }
-
-  bool done() const { return stop_.requested() || Clock::now() >= deadline_; }
-  bool interrupted() const { return stop_.requested(); }
-  double elapsed_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
-  Clock::time_point start() const { return start_; }
-
- private:
-  // ZeroMQ retries a refused handshake forever in silence: say once why nothing arrives.
-  void warn_if_handshake_failed() {
-    if (handshake_warned_ || opt_.quiet || subscriber_.handshake_failure_count() == 0) return;
-    handshake_warned_ = true;
-    const auto failure = subscriber_.last_handshake_failure();
-    std::cerr << "stylecast topic " << opt_.command << ": handshake with " << failure->endpoint
-              << " failed: " << failure->reason << "; retrying (see docs/security.md)\n";
-  }
-
-  void warn_if_silent(Clock::time_point now) {
-    if (received_ > 0 || warned_ || opt_.quiet || now - start_ < kSilenceHint) return;
-    warned_ = true;
-    std::cerr << "stylecast topic " << opt_.command << ": nothing received from " << opt_.endpoint << " ("
-              << filters_text(opt_) << ") in " << std::chrono::duration_cast<std::chrono::seconds>(kSilenceHint).count()
-              << " s; still listening. Is a publisher bound there? (ZeroMQ cannot tell a silent publisher from none.)\n";
-  }
-
-  const TopicOptions& opt_;
-  tr::Subscriber& subscriber_;
-  StopSignals stop_;
-  Clock::time_point start_, deadline_;
-  std::uint64_t received_ = 0;
-  bool warned_ = false;
-  bool handshake_warned_ = false;
-};
+std::string filters_text(const TopicOptions& opt) { return tools::filters_text(opt.topics); }
 
 std::string type_frame(const tr::Multipart& frames) {
   return frames.size() > 1 ? tr::printable_wire_text(frames[1], 64) : std::string("(none)");
@@ -327,7 +122,7 @@ void run_list(const TopicOptions& opt) {
               << " s (Ctrl-C to stop early)\n";
   tr::TopicStatistics stats;
   std::map<std::string, std::set<std::string>> types;  // by topic as TopicStatistics names it
-  ReceiveLoop loop(opt, subscriber);
+  ReceiveLoop loop(subscription_of(opt), subscriber, opt.duration_s, opt.quiet);
   while (!loop.done()) {
     std::optional<Received> r = loop.next();
     if (!r) continue;
@@ -436,7 +231,7 @@ void run_echo(const TopicOptions& opt) {
   summary.max_values = opt.max_values;
   std::uint64_t printed = 0;
   tr::DecodeErrorCounts rejected;
-  ReceiveLoop loop(opt, subscriber);
+  ReceiveLoop loop(subscription_of(opt), subscriber, opt.duration_s, opt.quiet);
   while (!loop.done() && (opt.count == 0 || printed < opt.count)) {
     std::optional<Received> r = loop.next();
     if (!r) continue;
@@ -543,7 +338,7 @@ void run_hz(const TopicOptions& opt) {
   Connection connection = open_subscriber(opt);
   tr::Subscriber& subscriber = connection.subscriber;
   tr::TopicStatistics stats(opt.window);
-  ReceiveLoop loop(opt, subscriber);
+  ReceiveLoop loop(subscription_of(opt), subscriber, opt.duration_s, opt.quiet);
   Clock::time_point previous_tick = loop.start();
   Clock::time_point next_tick = loop.start() + std::chrono::seconds(1);
   while (!loop.done()) {
@@ -593,19 +388,7 @@ void add_common(CLI::App* cmd, const std::shared_ptr<TopicOptions>& opt, bool de
     cmd->add_option("--duration", opt->duration_s, "Seconds to listen (default: until Ctrl-C)")
         ->check(stylecast::cli::positive());
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress or hint lines on stderr");
-  const std::string security = "CURVE security (docs/security.md)";
-  cmd->add_option("--curve-key", opt->curve_key,
-                  "This side's key pair (stylecast keygen). Alone: act as the CURVE server a publisher such as "
-                  "stylecast-sim expects (give it the node's key)")
-      ->type_name("FILE.key")
-      ->check(CLI::ExistingFile)
-      ->group(security);
-  cmd->add_option("--curve-server-key", opt->curve_server_key,
-                  "The publisher's public key (a CURVE node's NAME.pub): connect as its client, with --curve-key "
-                  "or a fresh key pair")
-      ->type_name("FILE.pub")
-      ->check(CLI::ExistingFile)
-      ->group(security);
+  add_curve_client_options(cmd, opt->curve_key, opt->curve_server_key);
 }
 
 }  // namespace
