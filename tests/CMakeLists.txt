@@ -122,6 +122,13 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
     LIBS stylecast_transport stylecast_eval stylecast_data stylecast_model RUNS stylecast-node stylecast-sim)
 endif()
 
+# stylecast bag: a simulator and a node recorded, read by npm's @mcap/core (tests/judges, installed
+# by scripts/setup), played into a second node; a recorder killed mid-chunk.
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  stylecast_integration_test(test_bag_integration bag/bag_integration_test.cpp TIMEOUT 180
+    LIBS stylecast_bag nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim)
+endif()
+
 # Reliability: every fault kind of the simulator at up to 10 % at once, a flood of subject ids,
 # stalled and slow subscribers (tests/integration/faults); the soak's 60 s smoke run is in
 # bench/CMakeLists.txt (label soak).

@@ -4,12 +4,16 @@
 // to compare with what was recorded. Usage: node mcap_read.mjs FILE.mcap
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { decompress } from "fzstd";
-import { createHash } from "node:crypto";
 import { open, readFile } from "node:fs/promises";
 
 const path = process.argv[2];
 const decompressHandlers = { zstd: (data, size) => decompress(data, new Uint8Array(Number(size))) };
-const sha = (bytes) => createHash("sha256").update(bytes).digest("hex");
+// FNV-1a 64 of the bytes as 16 hex digits (stylecast/common/fnv1a.hpp computes the same).
+const fnv1a64 = (bytes) => {
+  let h = 0xcbf29ce484222325n;
+  for (const b of bytes) h = BigInt.asUintN(64, (h ^ BigInt(b)) * 0x100000001b3n);
+  return h.toString(16).padStart(16, "0");
+};
 
 const handle = await open(path, "r");
 const readable = {
@@ -28,12 +32,13 @@ for await (const m of indexed.readMessages()) {
     log_time: m.logTime.toString(),
     publish_time: m.publishTime.toString(),
     sequence: m.sequence,
-    sha256: sha(m.data),
+    bytes: m.data.length,
+    fnv1a64: fnv1a64(m.data),
   });
 }
 const out = {
   header: { profile: indexed.header.profile, library: indexed.header.library },
-  schemas: [...indexed.schemasById.values()].map((s) => ({ id: s.id, name: s.name, encoding: s.encoding, sha256: sha(s.data) })),
+  schemas: [...indexed.schemasById.values()].map((s) => ({ id: s.id, name: s.name, encoding: s.encoding, bytes: s.data.length })),
   channels: [...indexed.channelsById.values()].map((c) => ({
     id: c.id, topic: c.topic, schema_id: c.schemaId, message_encoding: c.messageEncoding })),
   statistics: indexed.statistics && {
