@@ -16,6 +16,8 @@
 #include "data_parallel.hpp"
 #include "model_impl.hpp"  // stylecast_model_internal
 #include "stylecast/common/error.hpp"
+#include "stylecast/kinematics/pose_vector.hpp"
+#include "stylecast/kinematics/rotation.hpp"
 #include "stylecast/train/trainer.hpp"
 
 namespace stylecast::train {
@@ -106,11 +108,59 @@ struct Batch {
   torch::Tensor eps;                    // (B, Z) reparameterisation noise
 };
 
+/// One sample's style augmentation (TrainConfig::augment_*): the same for its history,
+/// target and demonstration. Identity when every range is 0.
+struct Augmentation {
+  double speed = 1.0;                       // source frames per output frame
+  double amplitude = 1.0;                   // scale of each joint's rotation away from its mean
+  std::vector<Eigen::Quaterniond> posture;  // per joint, applied after the rotation (empty: none)
+  bool identity() const { return speed == 1.0 && amplitude == 1.0 && posture.empty(); }
+};
+
+/// Frames [start, start + count) of `poses` played at `a.speed` (linear root, slerped joints),
+/// with the amplitude and posture of `a` applied to the joints below the root. `references`:
+/// the joints' training-mean rotations (exp-maps; empty: amplitude relative to no rotation).
+kinematics::PoseSequence augmented(const kinematics::PoseSequence& poses, int start, int count, const Augmentation& a,
+                                   const std::vector<Eigen::Vector3d>& references) {
+  if (a.identity()) return poses.middleRows(start, count);
+  const int T = static_cast<int>(poses.rows());
+  const int J = (static_cast<int>(poses.cols()) - 3) / 3;
+  kinematics::PoseSequence out(count, poses.cols());
+  for (int k = 0; k < count; ++k) {
+    const double t = (start + k) * a.speed;
+    int i = static_cast<int>(std::floor(t));
+    double f = t - i;
+    if (i >= T - 1) {
+      i = T - 1;
+      f = 0;
+    }
+    const int n = std::min(i + 1, T - 1);
+    out.row(k).head<3>() = (1 - f) * poses.row(i).head<3>() + f * poses.row(n).head<3>();
+    for (int j = 0; j < J; ++j) {
+      const int c = kinematics::rotation_index(j);
+      const Eigen::Quaterniond q0 = kinematics::expmap_to_quaternion(poses.row(i).segment<3>(c).transpose());
+      const Eigen::Quaterniond q1 = kinematics::expmap_to_quaternion(poses.row(n).segment<3>(c).transpose());
+      Eigen::Quaterniond q = q0.slerp(f, q1);
+      if (j > 0 && a.amplitude != 1.0) {
+        const Eigen::Quaterniond ref = static_cast<int>(references.size()) > j
+                                           ? kinematics::expmap_to_quaternion(references[static_cast<std::size_t>(j)])
+                                           : Eigen::Quaterniond::Identity();
+        const Eigen::Vector3d away = kinematics::quaternion_to_expmap(ref.conjugate() * q) * a.amplitude;
+        q = ref * kinematics::expmap_to_quaternion(away);
+      }
+      if (j > 0 && !a.posture.empty()) q = q * a.posture[static_cast<std::size_t>(j)];
+      out.row(k).segment<3>(c) = kinematics::quaternion_to_expmap(q.normalized()).transpose();
+    }
+  }
+  return out;
+}
+
 class Sampler {
  public:
+  /// `augment`: draw an Augmentation per sample (training); validation samples are the data's own.
   Sampler(const TrainerConfig& cfg, const std::vector<TrainingTake>& takes,
-          const MotionModel::Impl& model)
-      : cfg_(cfg), takes_(takes), model_(model), dims_(model.info.normalisation.dims) {
+          const MotionModel::Impl& model, bool augment)
+      : cfg_(cfg), takes_(takes), model_(model), dims_(model.info.normalisation.dims), augment_(augment) {
     const int W = cfg.model.history + cfg.model.horizon;
     std::vector<double> weights;
     for (const auto& t : takes) weights.push_back(std::max<double>(0, static_cast<double>(t.poses.rows()) - W + 1));
@@ -131,7 +181,9 @@ class Sampler {
     for (int i = 0; i < B; ++i) {
       for (int attempt = 0;; ++attempt) {
         const auto& take = takes_[pick_(rng)];
-        const int T = static_cast<int>(take.poses.rows());
+        const Augmentation style = draw_augmentation(rng, static_cast<int>((take.poses.cols() - 3) / 3));
+        // The take as played at the augmented speed has this many frames.
+        const int T = static_cast<int>(std::floor((static_cast<double>(take.poses.rows()) - 1) / style.speed)) + 1;
         if (T < H + F) {
           if (attempt > 1000)
             throw InputError(cfg_.source.string(), "no training take has history + horizon (" + std::to_string(H + F) +
@@ -158,8 +210,10 @@ class Sampler {
         if (d >= std::max(0, before)) d = s + H + 2 * F + (d - std::max(0, before));
         // The rows the networks read: canonical / local to the last history frame (the
         // demonstration to its first, as MotionModel::encode_behavior does).
-        const kinematics::PoseSequence window = model_.model_rows(take.poses.middleRows(s, H + F), H - 1, nullptr);
-        const kinematics::PoseSequence demo = model_.model_rows(take.poses.middleRows(d, L), 0, nullptr);
+        const auto& refs = model_.info.normalisation.rotation_references;
+        const kinematics::PoseSequence window =
+            model_.model_rows(augmented(take.poses, s, H + F, style, refs), H - 1, nullptr);
+        const kinematics::PoseSequence demo = model_.model_rows(augmented(take.poses, d, L, style, refs), 0, nullptr);
         for (int k = 0; k < D; ++k) {
           const int c = dims_[k];
           for (int f = 0; f < H; ++f) ah[i][f][k] = static_cast<float>(window(f, c));
@@ -175,11 +229,34 @@ class Sampler {
   }
 
  private:
+  Augmentation draw_augmentation(std::mt19937_64& rng, int joints) const {
+    Augmentation a;
+    const TrainConfig& t = cfg_.train;
+    if (!augment_) return a;
+    auto around_one = [&](double spread) {
+      return spread > 0 ? std::uniform_real_distribution<double>(1 - spread, 1 + spread)(rng) : 1.0;
+    };
+    a.speed = around_one(t.augment_time_warp);
+    a.amplitude = around_one(t.augment_amplitude);
+    if (t.augment_posture_rad > 0) {
+      a.posture.assign(static_cast<std::size_t>(joints), Eigen::Quaterniond::Identity());
+      std::normal_distribution<double> offset(0.0, t.augment_posture_rad);
+      std::bernoulli_distribution chosen(0.2);
+      for (int j = 1; j < joints; ++j)
+        if (chosen(rng)) {
+          const Eigen::Vector3d e(offset(rng), offset(rng), offset(rng));
+          a.posture[static_cast<std::size_t>(j)] = kinematics::expmap_to_quaternion(e);
+        }
+    }
+    return a;
+  }
+
   const TrainerConfig& cfg_;
   const std::vector<TrainingTake>& takes_;
   const MotionModel::Impl& model_;
   std::vector<int> dims_;
   std::discrete_distribution<int> pick_;
+  bool augment_;
 };
 
 // ---------------------------------------------------------------------------------------
@@ -369,8 +446,8 @@ TrainResult train(const TrainerConfig& cfg, const TrainingData& data, const std:
   }
 
   // Fixed validation set: its own seed; demonstrations as long as predict() uses (the history).
-  Sampler train_sampler(cfg, data.train, m);
-  Sampler val_sampler(cfg, data.validation, m);
+  Sampler train_sampler(cfg, data.train, m, /*augment=*/true);
+  Sampler val_sampler(cfg, data.validation, m, /*augment=*/false);
   std::vector<Batch> val_batches;
   {
     std::mt19937_64 vrng(tc.seed + 1000003);

@@ -2,6 +2,7 @@
 // configuration files.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -79,9 +80,41 @@ TEST(Trainer, FrameL2BehaviourCloningIsTheMeanFrameNormAndDecreases) {
   }
 }
 
+// Style augmentation changes what the model trains on, never what it is validated on.
+TEST(Trainer, StyleAugmentationChangesTheTrainingSamplesButNotValidation) {
+  const auto data = synthetic_data();
+  const fs::path plain = fresh_dir("augment_off"), augmented = fresh_dir("augment_on");
+  train(tiny_config(plain, 10, 0.5), data, plain / "model");
+  auto cfg = tiny_config(augmented, 10, 0.5);
+  cfg.train.augment_time_warp = 0.15;
+  cfg.train.augment_amplitude = 0.15;
+  cfg.train.augment_posture_rad = 0.05;
+  train(cfg, data, augmented / "model");
+  const auto bc_plain = csv_column(plain / "model" / "train_log.csv", "l_bc");
+  const auto bc_augmented = csv_column(augmented / "model" / "train_log.csv", "l_bc");
+  ASSERT_FALSE(bc_plain.empty());
+  ASSERT_EQ(bc_plain.size(), bc_augmented.size());
+  EXPECT_NE(bc_plain.front(), bc_augmented.front()) << "augmented samples are other samples";
+  for (double v : bc_augmented) EXPECT_TRUE(std::isfinite(v));
+  // Step 0 validates the untrained model: the same validation samples, the same loss.
+  const auto val_plain = csv_column(plain / "model" / "train_log.csv", "val_l_bc");
+  const auto val_augmented = csv_column(augmented / "model" / "train_log.csv", "val_l_bc");
+  ASSERT_FALSE(val_plain.empty());
+  ASSERT_FALSE(val_augmented.empty());
+  EXPECT_EQ(val_plain.front(), val_augmented.front());
+
+  std::ofstream(plain / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  augment_time_warp: 0.7\n";
+  try {
+    load_config(plain / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("augment_time_warp must be in [0, 0.5)"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }

@@ -6,7 +6,8 @@
 //           exclude_styles}
 //   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min,
 //           canonicalise, drop_global, local_motion}
-//   train: {steps, batch, lr, lr_decay, lr_final, clip, weight_decay, lambda_info, info_loss, bc_loss, lambda_style,
+//   train: {steps, batch, lr, lr_decay, lr_final, clip, weight_decay, augment_time_warp, augment_amplitude,
+//           augment_posture_rad, lambda_info, info_loss, bc_loss, lambda_style,
 //           history_max, beta_kl, validate_every, validation_samples, seed, threads,
 //           max_minutes, log_every, checkpoint_dir}
 //
@@ -74,6 +75,14 @@ struct TrainConfig {
   double beta_kl = 1e-3;            ///< weight of KL(q || N(0, I))
   /// AdamW's decoupled weight decay (0: Adam); against overfitting on long H3.6M runs.
   double weight_decay = 0.0;
+  /// Style augmentation of training samples (0: off), drawn once per sample and applied alike
+  /// to its history, target and demonstration, so that b meets more gaits than the takes hold:
+  /// playback speed in [1 - w, 1 + w]; each joint's rotation away from its training mean
+  /// scaled by [1 - a, 1 + a]; a constant posture offset (normal, this spread in radians per
+  /// axis) on a fifth of the joints below the root. Never on validation samples.
+  double augment_time_warp = 0.0;
+  double augment_amplitude = 0.0;
+  double augment_posture_rad = 0.0;
   int validate_every = 200;
   int validation_samples = 256;
   std::uint64_t seed = 1;
