@@ -65,7 +65,7 @@ endif()
 # Python clients decode what the C++ codec writes: python_decode.py runs the writer, then
 # decodes every message type with the protoc-generated modules in build/python.
 add_executable(transport_sample_writer integration/transport_sample_writer.cpp)
-target_link_libraries(transport_sample_writer PRIVATE stylecast_transport)
+target_link_libraries(transport_sample_writer PRIVATE stylecast_transport stylecast_bag)  # bags: fuzz_bag seeds
 target_include_directories(transport_sample_writer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 add_dependencies(transport_sample_writer stylecast_msgs_python)
 add_test(NAME transport_python_decode

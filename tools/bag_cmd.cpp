@@ -345,8 +345,8 @@ void add_bag_commands(CLI::App& app) {
   CLI::App* record = bag->add_subcommand("record", "Record what publishers send into an MCAP file");
   record->add_option("--sub", rec->sub.endpoints, "Publisher endpoint(s), as they bind: tcp://HOST:PORT or ipc://PATH")
       ->required()
-      ->type_name("ENDPOINT ...");
-  record->add_option("--topics", rec->sub.topics, topics_help)->type_name("PREFIX ...");
+      ->type_name("ENDPOINT");
+  record->add_option("--topics", rec->sub.topics, topics_help)->type_name("PREFIX");
   record->add_option("-o,--out", rec->out, "The MCAP file to write (replaced)")->required()->type_name("FILE.mcap");
   record->add_option("--duration", rec->duration_s, "Seconds to record (default: until Ctrl-C)")
       ->check(stylecast::cli::positive());
@@ -362,8 +362,8 @@ void add_bag_commands(CLI::App& app) {
   record->footer(
       "The file is MCAP (mcap.dev): one protobuf Schema per message type (its FileDescriptorSet), one Channel per\n"
       "topic, one Message per message received (log time: receipt; publish time: Header.publish_time; sequence:\n"
-      "Header.sequence), in zstd chunks with message and chunk indexes, statistics and CRCs; Foxglove and\n"
-      "the mcap CLI read it. Messages the decoder rejects are counted, not recorded. Ctrl-C closes the file;\n"
+      "Header.sequence), in zstd chunks with message and chunk indexes, statistics and CRCs (docs/bag.md);\n"
+      "the Foxglove team's reader (npm's @mcap/core) reads it in our tests. Messages the decoder rejects are counted, not recorded. Ctrl-C closes the file;\n"
       "a recorder that is killed loses at most the last --chunk-seconds.\n"
       "Exit codes: 0 done (also after Ctrl-C), 1 bad endpoint, transport or file failure, 2 bad command line");
   record->callback([rec] { run_record(*rec); });
@@ -395,7 +395,7 @@ void add_bag_commands(CLI::App& app) {
   play->add_option("--start-offset", play_opt->start_offset_s, "Skip the first S seconds of the recording")
       ->type_name("S")
       ->check(stylecast::cli::non_negative());
-  play->add_option("--topics", play_opt->topics, topics_help)->type_name("PREFIX ...");
+  play->add_option("--topics", play_opt->topics, topics_help)->type_name("PREFIX");
   play->add_option("--delay", play_opt->delay_s,
                    "Seconds between binding and the first message, for subscribers to connect (ZeroMQ drops what "
                    "a publisher sends before a subscription arrives)")

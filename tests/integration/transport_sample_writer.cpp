@@ -1,12 +1,15 @@
 // Writes one encoded instance of every stylecast message type to a file, for decoders in other
 // languages (python_decode.py). Record format, all integers little-endian uint32:
 //   frame_count, then per frame: byte_count, bytes
-// Usage: transport_sample_writer <out-file>
+// Usage: transport_sample_writer <out-file> [BAG-DIR]
+// With BAG-DIR it also writes the messages as MCAP bags there (samples-none.mcap,
+// samples-zstd.mcap): the seeds of fuzz_bag.
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 
+#include "stylecast/bag/bag.hpp"
 #include "stylecast/transport/codec.hpp"
 #include "transport_samples.hpp"
 
@@ -31,8 +34,8 @@ void write_record(std::ostream& out, const stylecast::transport::Multipart& fram
 int main(int argc, char** argv) {
   namespace t = stylecast::transport;
   namespace s = stylecast::test;
-  if (argc != 2) {
-    std::cerr << "usage: transport_sample_writer <out-file>\n"
+  if (argc != 2 && argc != 3) {
+    std::cerr << "usage: transport_sample_writer <out-file> [BAG-DIR]\n"
                  "Writes one encoded message of every stylecast type (see tests/integration/python_decode.py).\n";
     return 2;
   }
@@ -63,5 +66,20 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::cout << "wrote " << records.size() << " messages to " << argv[1] << "\n";
+  if (argc == 3) {
+    namespace b = stylecast::bag;
+    for (const auto compression : {b::Compression::kNone, b::Compression::kZstd}) {
+      b::McapWriterOptions options;
+      options.compression = compression;
+      options.chunk_bytes = 2048;  // several chunks
+      const std::string name = std::string(argv[2]) + "/samples-" +
+                               (compression == b::Compression::kNone ? "none" : "zstd") + ".mcap";
+      b::BagWriter bag(name, options);
+      std::uint64_t t = 1'704'067'200'000'000'000ull;
+      for (const t::Multipart& frames : records) bag.record(frames, t += 33'333'333);
+      bag.close();
+      std::cout << "wrote " << name << "\n";
+    }
+  }
   return 0;
 }

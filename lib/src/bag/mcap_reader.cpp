@@ -179,6 +179,14 @@ bool McapReader::take_chunk(const std::string& content, std::uint64_t at) {
   const std::string_view records = c.rest();
   std::string inflated;
   if (compression == "zstd") {
+    // The frame states its own size (ZSTD_compress writes it): a chunk claiming another is
+    // damaged, and is refused before the buffer is allocated.
+    const unsigned long long framed = ZSTD_getFrameContentSize(records.data(), records.size());
+    if (framed == ZSTD_CONTENTSIZE_ERROR || (framed != ZSTD_CONTENTSIZE_UNKNOWN && framed != uncompressed_size)) {
+      stop(at, "Chunk whose zstd frame does not hold its uncompressed_size of " + std::to_string(uncompressed_size) +
+                   " bytes");
+      return false;
+    }
     inflated.resize(uncompressed_size);
     const std::size_t n = ZSTD_decompress(inflated.data(), inflated.size(), records.data(), records.size());
     if (ZSTD_isError(n) != 0 || n != uncompressed_size) {

@@ -26,6 +26,7 @@
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/transport/codec.hpp"
 #include "stylecast/transport/socket.hpp"
+#include "stylecast/transport/time.hpp"
 
 namespace stylecast {
 namespace {
@@ -236,10 +237,10 @@ TEST(BagIntegration, AKilledRecorderLosesAtMostItsLastChunkAndTheRestPlays) {
   const std::uint64_t messages = info["messages"].get<std::uint64_t>();
   ASSERT_GT(messages, 50u);
   // What was lost is at most the chunk being filled: --chunk-seconds of messages, and a margin
-  // for the scheduler of this shared machine.
+  // for the scheduler of this shared machine (and the sanitizer build's slow-down).
   const double lost_s =
       std::chrono::duration<double>(killed.time_since_epoch()).count() - info["last_ns"].get<double>() * 1e-9;
-  EXPECT_LT(lost_s, 0.5 + 0.5) << info_out;
+  EXPECT_LT(lost_s, 0.5 + 0.75) << info_out;
   const auto [text_code, text_out] = procs.run("info-text", {"bag", "info", bag.string()});
   EXPECT_EQ(text_code, 0);
   EXPECT_NE(text_out.find("closed:    NO"), std::string::npos) << text_out;
@@ -263,6 +264,56 @@ TEST(BagIntegration, AKilledRecorderLosesAtMostItsLastChunkAndTheRestPlays) {
   EXPECT_EQ(play.wait_for_exit(5s), 0) << procs.log("play");
   EXPECT_EQ(received, messages);
   EXPECT_NE(procs.log("play").find("was not closed"), std::string::npos) << procs.log("play");
+}
+
+// --start-offset skips the first seconds, -r divides the intervals, --loop starts again from
+// the same place; Ctrl-C ends it with exit 0.
+TEST(BagIntegration, PlayStartsAtTheOffsetKeepsTheRateAndLoops) {
+  Procs procs;
+  const fs::path path = procs.dir / "paced.mcap";
+  {
+    bag::BagWriter writer(path);
+    for (std::uint64_t i = 0; i < 30; ++i) {  // 3 s at 10 Hz
+      msgs::PoseFrame f;
+      f.mutable_header()->set_publisher_id("test");
+      f.mutable_header()->set_sequence(i + 1);
+      f.mutable_header()->set_subject_id("S1");
+      *f.mutable_header()->mutable_capture_time() = tr::now_timestamp();
+      *f.mutable_header()->mutable_publish_time() = f.header().capture_time();
+      f.set_frame_index(i);
+      f.set_skeleton_id(1);
+      f.set_joint_count(1);
+      f.mutable_root_position()->set_x(0);
+      for (double v : {1.0, 0.0, 0.0, 0.0}) f.add_rotations_wxyz(v);
+      const auto failure = writer.record(tr::encode("pose/S1", f), 1'000'000'000ull + i * 100'000'000ull);
+      ASSERT_FALSE(failure.has_value()) << failure->message;
+    }
+    writer.close();
+  }
+  const std::string play_ep = "tcp://127.0.0.1:" + std::to_string(free_tcp_port());
+  tr::Context context;
+  tr::Subscriber listener(context);
+  listener.connect(play_ep);
+  listener.subscribe_prefix("");
+  ChildProcess& play = procs.start("play", {(kBin / "stylecast").string(), "bag", "play", path.string(), "--pub", play_ep,
+                                            "--start-offset", "1", "-r", "4", "--loop", "--delay", "1"});
+  std::vector<std::pair<std::uint64_t, std::chrono::steady_clock::time_point>> got;  // frame index, arrival
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (got.size() < 45 && std::chrono::steady_clock::now() < deadline) {
+    auto frames = listener.receive_raw(100ms);
+    if (!frames) continue;
+    auto f = tr::decode_as<msgs::PoseFrame>(*frames);
+    ASSERT_TRUE(f) << f.error().message;
+    got.emplace_back(f->frame_index(), std::chrono::steady_clock::now());
+  }
+  play.send_signal(SIGINT);
+  EXPECT_EQ(play.wait_for_exit(10s), 0) << procs.log("play");
+  ASSERT_EQ(got.size(), 45u) << procs.log("play");
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].first, 10 + i % 20) << i;  // 1 s in, 20 a pass
+  // One pass, 19 intervals of 100 ms at 4x: 0.475 s (bounds for a shared machine).
+  const double pass_s = std::chrono::duration<double>(got[19].second - got[0].second).count();
+  EXPECT_GT(pass_s, 0.4);
+  EXPECT_LT(pass_s, 1.5);
 }
 
 }  // namespace
