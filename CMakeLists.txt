@@ -49,6 +49,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(cppzmq REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Beast and Asio, header-only: stylecast view (lib/src/view)
 find_package(zstd REQUIRED)  # MCAP bags: chunk compression (lib/src/bag)
 find_package(ZLIB REQUIRED)  # weights.bin and weights.pt CRCs (lib), and their tests
 

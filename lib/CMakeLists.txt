@@ -26,6 +26,10 @@ stylecast_area(stylecast_transport DIRS transport DEPS stylecast_motion stylecas
 # Bags: stylecast topics in MCAP files (mcap.dev), written and read here (no MCAP library in
 # Debian); zstd compresses the chunks, zlib gives MCAP's CRC-32.
 stylecast_area(stylecast_bag DIRS bag DEPS stylecast_transport PRIVATE_DEPS zstd::libzstd_shared ZLIB::ZLIB)
+# `stylecast view`: the Foxglove WebSocket protocol and HTTP on one port, on Boost.Beast/Asio
+# (header-only, private: no Boost header reaches a user of stylecast_view).
+stylecast_area(stylecast_view DIRS view DEPS stylecast_transport
+               PRIVATE_DEPS stylecast_bag Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
 # Launch files (parsing, variables) and the process supervisor of `stylecast launch`.
 stylecast_area(stylecast_launch DIRS launch DEPS stylecast_motion PRIVATE_DEPS yaml-cpp)
 # Pictures: stick figures of motions over time and error-curve plots, PNG via cairo (private).

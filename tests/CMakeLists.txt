@@ -129,6 +129,13 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
     LIBS stylecast_bag nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim)
 endif()
 
+# stylecast view: a simulator and a node behind the Foxglove WebSocket server; npm's
+# @foxglove/ws-protocol client (tests/judges) subscribes and decodes with protobufjs.
+if(TARGET stylecast-node AND TARGET stylecast-sim)
+  stylecast_integration_test(test_view_integration view/view_integration_test.cpp TIMEOUT 120
+    LIBS nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim)
+endif()
+
 # Reliability: every fault kind of the simulator at up to 10 % at once, a flood of subject ids,
 # stalled and slow subscribers (tests/integration/faults); the soak's 60 s smoke run is in
 # bench/CMakeLists.txt (label soak).

@@ -22,6 +22,7 @@ void add_render_commands(CLI::App& app);   // stylecast render --bvh FILE ... --
 void add_keygen_command(CLI::App& app);    // stylecast keygen --out DIR --name NAME
 void add_proxy_command(CLI::App& app);     // stylecast proxy --sub EP ... --pub EP
 void add_bag_commands(CLI::App& app);      // stylecast bag record|info|play
+void add_view_command(CLI::App& app);      // stylecast view --sub EP ... --port 8765
 
 // In stylecast-ml (ml_main.cpp, libtorch), run by stylecast for these commands:
 void add_eval_commands(CLI::App& app);  // stylecast eval h36m ...

@@ -68,5 +68,6 @@ int main(int argc, char** argv) {
   stylecast::tools::add_keygen_command(app);
   stylecast::tools::add_proxy_command(app);
   stylecast::tools::add_bag_commands(app);
+  stylecast::tools::add_view_command(app);
   return stylecast::tools::run_app(app, argc, argv);
 }

@@ -60,10 +60,6 @@ struct TopicOptions {
   std::string curve_server_key;  // the publisher's (node's) NAME.pub: this side is the client
 };
 
-[[noreturn]] void fail(const TopicOptions& opt, int code, const std::string& message) {
-  tools::fail("stylecast topic " + opt.command, code, message);
-}
-
 Subscription subscription_of(const TopicOptions& opt) {
   return {"stylecast topic " + opt.command, {opt.endpoint}, opt.topics, opt.curve_key, opt.curve_server_key};
 }

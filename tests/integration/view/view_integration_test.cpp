@@ -1,0 +1,116 @@
+// stylecast view against live processes and a client no one here wrote: a simulator and a node
+// on the bus, `stylecast view` in front of them, and npm's @foxglove/ws-protocol client
+// (tests/judges/foxglove_client.mjs) subscribing and decoding the messages with protobufjs from
+// the schemas the server advertised. The same port answers plain HTTP with its status page and
+// refuses WebSocket clients that do not speak foxglove.websocket.v1. Bounded, free ports,
+// processes reaped by ChildProcess.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "child_process.hpp"
+#include "integration_paths.hpp"
+#include "process_files.hpp"
+
+namespace stylecast {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using namespace test;
+using Json = nlohmann::json;
+
+const fs::path kJudges = fs::path(STYLECAST_SOURCE_DIR) / "tests" / "judges";
+
+/// Sends `request` to 127.0.0.1:port and returns everything the server sends before closing.
+std::string http_exchange(int port, const std::string& request) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return {};
+  timeval timeout{5, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<std::uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string reply;
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
+      ::send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+    char buffer[4096];
+    for (ssize_t n; (n = ::recv(fd, buffer, sizeof buffer, 0)) > 0;) reply.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(fd);
+  return reply;
+}
+
+TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvertisedSchemas) {
+  const fs::path take = test::take("walk_normal_001");
+  if (!fs::exists(take)) GTEST_SKIP() << "absent: " << take;
+  if (!fs::exists(kJudges / "node_modules" / "@foxglove" / "ws-protocol")) GTEST_SKIP() << "npm judges not installed";
+  TempDir dir("stylecast_view_");
+  auto start = [&](const std::string& name, std::vector<std::string> argv) {
+    return std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
+  };
+  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--bvh", take.string(), "--subject", "walker", "--loop",
+                           "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (dir / "sim.ep").string(), "-q"});
+  const std::string sim_ep = wait_endpoint(dir / "sim.ep", *sim, 20s);
+  ASSERT_FALSE(sim_ep.empty()) << read_text(dir / "sim.err");
+  auto node = start("node", {(kBin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
+                             "--endpoint-file", (dir / "node.ep").string(), "--model", kModel.string()});
+  const std::string node_ep = wait_endpoint(dir / "node.ep", *node, 30s);
+  ASSERT_FALSE(node_ep.empty()) << read_text(dir / "node.err");
+  auto view = start("view", {(kBin / "stylecast").string(), "view", "--sub", sim_ep, node_ep, "--port", "0",
+                             "--port-file", (dir / "view.port").string()});
+  const std::string port_text = wait_endpoint(dir / "view.port", *view, 20s);
+  ASSERT_FALSE(port_text.empty()) << read_text(dir / "view.err");
+  const int port = std::stoi(port_text);
+
+  // The outside client: 5 messages of every pose/ and prediction/ topic, decoded.
+  auto judge = start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
+                               "ws://127.0.0.1:" + port_text, "5", "pose/", "prediction/"});
+  const auto judge_code = judge->wait_for_exit(60s);
+  ASSERT_EQ(judge_code, 0) << read_text(dir / "judge.err") << read_text(dir / "judge.out");
+  const Json got = Json::parse(read_text(dir / "judge.out"));
+  EXPECT_EQ(got["serverInfo"]["name"], "stylecast");
+  std::map<std::string, Json> channels;
+  for (const Json& c : got["channels"]) channels[c["topic"].get<std::string>()] = c;
+  ASSERT_TRUE(channels.count("pose/walker")) << got.dump();
+  EXPECT_EQ(channels["pose/walker"]["schemaName"], "stylecast.msgs.PoseFrame");
+  EXPECT_EQ(channels["pose/walker"]["encoding"], "protobuf");
+  ASSERT_TRUE(channels.count("prediction/walker")) << got.dump();
+  EXPECT_EQ(channels["prediction/walker"]["schemaName"], "stylecast.msgs.PredictedWindow");
+  const Json& pose = got["topics"]["pose/walker"]["first"]["message"];
+  EXPECT_EQ(pose["header"]["subject_id"], "walker");
+  EXPECT_GT(pose["joint_count"].get<int>(), 10);
+  EXPECT_EQ(pose["rotations_wxyz"].size(), 4 * pose["joint_count"].get<std::size_t>());
+  const Json& window = got["topics"]["prediction/walker"]["first"]["message"];
+  EXPECT_EQ(window["header"]["subject_id"], "walker");
+  EXPECT_GT(window["frames"]["frame_count"].get<int>(), 0);
+
+  // Plain HTTP on the same port: the status page lists the topics.
+  const std::string page = http_exchange(port, "GET / HTTP/1.1\r\nHost: localhost\r\n\r\n");
+  EXPECT_EQ(page.rfind("HTTP/1.1 200", 0), 0u) << page;
+  EXPECT_NE(page.find("pose/walker"), std::string::npos) << page;
+  // A WebSocket client of another subprotocol is refused.
+  const std::string refused = http_exchange(
+      port, "GET / HTTP/1.1\r\nHost: localhost\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+            "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+            "Sec-WebSocket-Protocol: chat\r\n\r\n");
+  EXPECT_EQ(refused.rfind("HTTP/1.1 400", 0), 0u) << refused;
+
+  view->send_signal(SIGINT);
+  EXPECT_EQ(view->wait_for_exit(10s), 0) << read_text(dir / "view.err");
+  EXPECT_NE(read_text(dir / "view.err").find("sent to 1 client(s)"), std::string::npos) << read_text(dir / "view.err");
+}
+
+}  // namespace
+}  // namespace stylecast
