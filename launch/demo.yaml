@@ -5,7 +5,8 @@
 # with models/bandai-locomotion, conditioned on the requested style; the live scorer matches
 # each predicted frame with the real one when it arrives and prints, every second and per
 # subject, the position error at 100/200/333 ms ahead next to the zero-velocity guess, and
-# the windows' latency. Ctrl-C stops everything. Format of this file: docs/launch.md.
+# the windows' latency; stylecast view serves it all to Foxglove on port 8765. Ctrl-C stops
+# everything. Format of this file: docs/launch.md.
 description: Bandai-Namco locomotion, style switches every 5 s, live scores
 requires_data: [bandai2]
 processes:
@@ -19,3 +20,8 @@ processes:
   - name: score
     exec: ${bin}/stylecast
     args: [topic, score, --sub, "${endpoint:sim}", --sub, "${endpoint:node}", --window, "5"]
+  # Foxglove (app or web) connects to ws://127.0.0.1:8765 and shows every topic; the status page
+  # is http://127.0.0.1:8765/ (stylecast view, docs/view.md). It prints both as it starts.
+  - name: view
+    exec: ${bin}/stylecast
+    args: [view, --sub, "${endpoint:sim}", --sub, "${endpoint:node}", --port, "8765"]

@@ -367,9 +367,11 @@ TEST(LaunchPipeline, DemoLaunchFileRunsAndScoresBothSubjects) {
   // least: under ASan an adaptation takes its whole 2-s budget, and the 10 s may end first).
   EXPECT_NE(err.find("adapting to demonstration 'active'"), std::string::npos) << err;
   EXPECT_NE(err.find("style now STYLE_SOURCE_DEMONSTRATION 'elderly', adapted in"), std::string::npos) << err;
-  EXPECT_NE(err.find("launch: done (duration): sim exited with 0, node exited with 0, score exited with 0"),
+  EXPECT_NE(err.find("launch: done (duration): sim exited with 0, node exited with 0, score exited with 0, "
+                     "view exited with 0"),
             std::string::npos)
       << err;
+  EXPECT_NE(err.find("Foxglove: open ws://127.0.0.1:8765"), std::string::npos) << err;  // the view says where
 }
 
 // The H3.6M launch file: one subject at 25 fps, horizons in whole frames (80/200/320 ms).
