@@ -47,6 +47,7 @@ using kinematics::PoseSequence;
 struct StyleEvalOptions {
   std::string data_dir, model_dir, classifier_dir, lambda0_dir, unseen_dir;
   std::vector<std::string> unseen_styles = {"elderly", "feminine"};
+  std::string split = "test";  // "train": settings are tuned there, never on the test takes
   int initial_frames = 30;  // 1 s at 30 fps
   int frames = 60;          // 2 s generated
   int trials = 4;           // per ordered style pair (A, B)
@@ -493,7 +494,10 @@ void run_style_eval(const StyleEvalOptions& opt) {
   }
 
   TestTakes tt;
-  tt.all = data::split_takes(data::list_takes(opt.data_dir)).test;
+  {
+    const data::TakeSplit split = data::split_takes(data::list_takes(opt.data_dir));
+    tt.all = opt.split == "train" ? split.train : split.test;
+  }
   for (const auto& t : tt.all) tt.by_style_content[t.label("style")][t.label("content")].push_back(t);
   if (tt.by_style_content.size() < 2) throw InputError(opt.data_dir, "fewer than two styles among the test takes");
   std::vector<std::string> styles;
@@ -505,6 +509,7 @@ void run_style_eval(const StyleEvalOptions& opt) {
               {"lambda0_model", opt.lambda0_dir},
               {"unseen_model", opt.unseen_dir},
               {"unseen_styles", opt.unseen_styles},
+              {"split", opt.split},
               {"test_takes", tt.all.size()},
               {"initial_frames", opt.initial_frames},
               {"generated_frames", opt.frames},
@@ -709,6 +714,11 @@ void add_style_eval_commands(CLI::App& app) {
   cmd->add_option("--lambda0-model", opt->lambda0_dir, "the lambda = 0 ablation, a baseline (e.g. models/bandai-locomotion-lambda0)");
   cmd->add_option("--unseen-model", opt->unseen_dir, "a model trained without --unseen-styles (e.g. models/bandai-locomotion-unseen)");
   cmd->add_option("--unseen-styles", opt->unseen_styles, "the styles held out of --unseen-model")->delimiter(',')->capture_default_str();
+  cmd->add_option("--split", opt->split,
+                  "the takes: test (the report), or train, where adaptation settings are tuned on a model whose "
+                  "--unseen-styles were held out (never on test takes)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"test", "train"}));
   cmd->add_option("--initial-frames", opt->initial_frames, "frames of style A before generation")->capture_default_str()->check(stylecast::cli::in_range(2, 10000));
   cmd->add_option("--frames", opt->frames, "frames to generate")->capture_default_str()->check(stylecast::cli::in_range(2, 10000));
   cmd->add_option("--trials", opt->trials, "trials per ordered style pair (A, B)")->capture_default_str()->check(stylecast::cli::positive());
