@@ -33,10 +33,6 @@ namespace tr = stylecast::transport;
 using Json = nlohmann::ordered_json;
 using Clock = std::chrono::steady_clock;
 
-std::uint64_t to_ns(std::chrono::system_clock::time_point t) {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
-}
-
 /// "2026-12-18T20:41:07.123Z"
 std::string utc_text(std::uint64_t ns) {
   const std::time_t s = static_cast<std::time_t>(ns / 1'000'000'000);
@@ -109,7 +105,7 @@ void run_record(const RecordOptions& opt) {
     if (r) {
       // Prefix subscriptions of ZeroMQ also deliver pose/S10 to pose/S1: keep what was asked.
       if (!r->frames.empty() && !matches(filters, r->frames[0])) continue;
-      if (auto failure = writer->record(r->frames, to_ns(r->wall_time)))
+      if (auto failure = writer->record(r->frames, unix_ns(r->wall_time)))
         ++rejected[std::string(tr::to_string(failure->error))];
     }
     // A stream that pauses still gets its chunk onto the disk: a kill loses at most this much.

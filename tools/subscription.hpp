@@ -76,6 +76,11 @@ struct Received {
   Result<transport::Envelope, transport::DecodeFailure> decoded;
 };
 
+/// Nanoseconds since the Unix epoch: the time stamps of bags and of the Foxglove protocol.
+inline std::uint64_t unix_ns(std::chrono::system_clock::time_point t) {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
+}
+
 /// The receive loop of the subscribing tools: waits in short steps so that Ctrl-C (SIGINT,
 /// SIGTERM: common/stop_signal.hpp) and --duration end it promptly, and says once on stderr
 /// when nothing arrives or a CURVE handshake is refused (ZeroMQ retries both in silence).

@@ -25,10 +25,6 @@ struct ViewOptions {
   bool quiet = false;
 };
 
-std::uint64_t to_ns(std::chrono::system_clock::time_point t) {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
-}
-
 void run_view(const ViewOptions& opt) {
   Connection connection = open_subscriber(opt.sub);
   const std::vector<TopicFilter> filters = parse_filters(opt.sub.command, opt.sub.topics);
@@ -48,7 +44,7 @@ void run_view(const ViewOptions& opt) {
   while (!loop.done()) {
     std::optional<Received> r = loop.next();
     if (!r || r->frames.empty() || !matches(filters, r->frames[0])) continue;
-    server->publish(r->frames, to_ns(r->wall_time));
+    server->publish(r->frames, unix_ns(r->wall_time));
   }
   const view::FoxgloveServerCounts c = server->counts();
   server.reset();

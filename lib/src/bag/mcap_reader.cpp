@@ -1,4 +1,3 @@
-#include <zlib.h>
 #include <zstd.h>
 
 #include <cerrno>
@@ -11,16 +10,6 @@
 namespace stylecast::bag {
 
 namespace {
-
-std::uint32_t crc32_of(std::uint32_t crc, std::string_view bytes) {
-  while (!bytes.empty()) {
-    const std::size_t n = std::min<std::size_t>(bytes.size(), 1u << 30);
-    crc = static_cast<std::uint32_t>(
-        ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(n)));
-    bytes.remove_prefix(n);
-  }
-  return crc;
-}
 
 std::string opcode_name(std::uint8_t op) {
   switch (op) {
@@ -58,7 +47,7 @@ McapReader::McapReader(const std::filesystem::path& path) : path_(path), in_(pat
   if (!in_.read(magic, sizeof magic) || std::memcmp(magic, mcap::kMagic, sizeof magic) != 0)
     throw InputError(path.string(), "not an MCAP file (no MCAP magic at its start)");
   position_ = sizeof magic;
-  data_crc_ = crc32_of(0, std::string_view(magic, sizeof magic));
+  data_crc_ = mcap::crc32_of(0, std::string_view(magic, sizeof magic));
   // The Header: the first record.
   char prefix[mcap::kRecordPrefixBytes];
   if (!in_.read(prefix, sizeof prefix) || static_cast<std::uint8_t>(prefix[0]) != mcap::kHeader)
@@ -71,7 +60,7 @@ McapReader::McapReader(const std::filesystem::path& path) : path_(path), in_(pat
   in_.read(content.data(), static_cast<std::streamsize>(length));
   mcap::Cursor c(content);
   if (!in_ || !c.string(profile_) || !c.string(library_)) throw InputError(path.string(), "byte 8: malformed Header record");
-  data_crc_ = crc32_of(crc32_of(data_crc_, std::string_view(prefix, sizeof prefix)), content);
+  data_crc_ = mcap::crc32_of(mcap::crc32_of(data_crc_, std::string_view(prefix, sizeof prefix)), content);
   position_ += sizeof prefix + length;
 }
 
@@ -157,7 +146,7 @@ bool McapReader::read_top_record() {
     in_summary_ = true;
     return true;
   }
-  data_crc_ = crc32_of(crc32_of(data_crc_, std::string_view(prefix, sizeof prefix)), content);
+  data_crc_ = mcap::crc32_of(mcap::crc32_of(data_crc_, std::string_view(prefix, sizeof prefix)), content);
   if (op == mcap::kChunk) return take_chunk(content, at);
   return take_inner(op, content, at);
 }
@@ -204,7 +193,7 @@ bool McapReader::take_chunk(const std::string& content, std::uint64_t at) {
     stop(at, "Chunk compressed with '" + compression + "': this reader takes zstd or none");
     return false;
   }
-  if (crc != 0 && crc32_of(0, inflated) != crc) {
+  if (crc != 0 && mcap::crc32_of(0, inflated) != crc) {
     stop(at, "Chunk whose records do not match their CRC-32");
     return false;
   }

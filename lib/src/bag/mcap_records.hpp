@@ -1,6 +1,9 @@
 #pragma once
 // The byte level of MCAP (mcap.dev/spec, "Serialization"): little-endian integers, uint32
 // length-prefixed strings and maps, and the record opcodes. Private to lib/src/bag.
+#include <zlib.h>
+
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <map>
@@ -31,6 +34,17 @@ enum Opcode : std::uint8_t {
 
 /// Opcode (1 byte) and content length (uint64).
 inline constexpr std::size_t kRecordPrefixBytes = 9;
+
+/// MCAP's CRC-32 (zlib's: the IEEE polynomial), continued from `crc` over `bytes`.
+inline std::uint32_t crc32_of(std::uint32_t crc, std::string_view bytes) {
+  // zlib takes uInt lengths: large buffers go in pieces.
+  while (!bytes.empty()) {
+    const std::size_t n = std::min<std::size_t>(bytes.size(), std::size_t{1} << 30);
+    crc = static_cast<std::uint32_t>(::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(n)));
+    bytes.remove_prefix(n);
+  }
+  return crc;
+}
 
 /// Appends the serialized fields of a record.
 class Fields {

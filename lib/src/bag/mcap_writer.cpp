@@ -1,4 +1,3 @@
-#include <zlib.h>
 #include <zstd.h>
 
 #include <cerrno>
@@ -10,21 +9,6 @@
 #include "stylecast/common/error.hpp"
 
 namespace stylecast::bag {
-
-namespace {
-
-std::uint32_t crc32_of(std::uint32_t crc, std::string_view bytes) {
-  // zlib's crc32 takes uInt lengths: feed large buffers in pieces.
-  while (!bytes.empty()) {
-    const std::size_t n = std::min<std::size_t>(bytes.size(), 1u << 30);
-    crc = static_cast<std::uint32_t>(
-        ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data()), static_cast<uInt>(n)));
-    bytes.remove_prefix(n);
-  }
-  return crc;
-}
-
-}  // namespace
 
 std::string_view to_string(Compression compression) { return compression == Compression::kZstd ? "zstd" : ""; }
 
@@ -53,8 +37,8 @@ void McapWriter::write_bytes(std::string_view bytes) {
   if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size())
     throw InputError(path_.string(), std::string("write failed: ") + std::strerror(errno));
   stats_.bytes_written += bytes.size();
-  if (summary_start_ == 0) data_crc_ = crc32_of(data_crc_, bytes);
-  summary_crc_ = summary_start_ == 0 ? 0 : crc32_of(summary_crc_, bytes);
+  if (summary_start_ == 0) data_crc_ = mcap::crc32_of(data_crc_, bytes);
+  summary_crc_ = summary_start_ == 0 ? 0 : mcap::crc32_of(summary_crc_, bytes);
 }
 
 std::uint16_t McapWriter::add_schema(std::string name, std::string encoding, std::string data) {
@@ -123,7 +107,7 @@ void McapWriter::write_chunk() {
   f.u64(chunk_has_messages_ ? chunk_start_ns_ : 0)
       .u64(chunk_has_messages_ ? chunk_end_ns_ : 0)
       .u64(chunk_.size())
-      .u32(crc32_of(0, chunk_))
+      .u32(mcap::crc32_of(0, chunk_))
       .string(to_string(options_.compression))
       .u64(records.size())
       .bytes(records);
