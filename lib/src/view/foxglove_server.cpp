@@ -235,8 +235,10 @@ class FoxgloveServer::Impl::Session : public std::enable_shared_from_this<Sessio
     enqueue(std::make_shared<const std::string>(std::move(frame)), true);
   }
 
+  /// Beast allows no close while a write is in flight: the close then follows that write.
   void close() {
-    ws_.async_close(websocket::close_code::going_away, [self = shared_from_this()](beast::error_code) {});
+    closing_ = true;
+    if (!writing_) send_close();
   }
 
  private:
@@ -303,8 +305,14 @@ class FoxgloveServer::Impl::Session : public std::enable_shared_from_this<Sessio
   }
 
   void enqueue(std::shared_ptr<const std::string> frame, bool binary) {
+    if (closing_) return;
     queue_.push_back({std::move(frame), binary});
     if (!writing_) write();
+  }
+
+  void send_close() {
+    queue_.clear();
+    ws_.async_close(websocket::close_code::going_away, [self = shared_from_this()](beast::error_code) {});
   }
 
   void write() {
@@ -317,7 +325,10 @@ class FoxgloveServer::Impl::Session : public std::enable_shared_from_this<Sessio
         self->server_.remove(self);
         return;
       }
-      if (!self->queue_.empty()) self->write();
+      if (self->closing_)
+        self->send_close();
+      else if (!self->queue_.empty())
+        self->write();
     });
   }
 
@@ -330,6 +341,7 @@ class FoxgloveServer::Impl::Session : public std::enable_shared_from_this<Sessio
   beast::flat_buffer buffer_;
   std::deque<Outgoing> queue_;
   bool writing_ = false;
+  bool closing_ = false;
   std::map<std::uint32_t, std::uint32_t> channel_of_subscription_, subscription_of_channel_;
 };
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -107,9 +108,20 @@ TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvert
             "Sec-WebSocket-Protocol: chat\r\n\r\n");
   EXPECT_EQ(refused.rfind("HTTP/1.1 400", 0), 0u) << refused;
 
+  // Ctrl-C while a client is subscribed to everything and streaming: the view closes the
+  // connection properly (WebSocket close 1001, going away) and exits 0.
+  auto hold = start("hold", {"/usr/bin/env", "node", (kJudges / "foxglove_hold.mjs").string(), "ws://127.0.0.1:" + port_text});
+  const auto streaming_by = std::chrono::steady_clock::now() + 30s;
+  while (read_text(dir / "hold.out").find("streaming") == std::string::npos && std::chrono::steady_clock::now() < streaming_by) {
+    ASSERT_FALSE(hold->wait_for_exit(0ms).has_value()) << read_text(dir / "hold.err") << read_text(dir / "hold.out");
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_NE(read_text(dir / "hold.out").find("streaming"), std::string::npos) << read_text(dir / "hold.err");
   view->send_signal(SIGINT);
   EXPECT_EQ(view->wait_for_exit(10s), 0) << read_text(dir / "view.err");
-  EXPECT_NE(read_text(dir / "view.err").find("sent to 1 client(s)"), std::string::npos) << read_text(dir / "view.err");
+  EXPECT_EQ(hold->wait_for_exit(10s), 0) << read_text(dir / "hold.out") << read_text(dir / "hold.err");
+  EXPECT_NE(read_text(dir / "hold.out").find("closed 1001"), std::string::npos) << read_text(dir / "hold.out");
+  EXPECT_NE(read_text(dir / "view.err").find("sent to 2 client(s)"), std::string::npos) << read_text(dir / "view.err");
 }
 
 }  // namespace
