@@ -61,6 +61,7 @@ add_subdirectory(lib)
 add_subdirectory(tools)
 add_subdirectory(sim)
 add_subdirectory(node)
+add_subdirectory(web)
 # cmake --install, find_package(stylecast), pkg-config, CPack's Debian packages (cmake/install.cmake).
 include(cmake/install.cmake)
 

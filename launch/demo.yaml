@@ -20,8 +20,9 @@ processes:
   - name: score
     exec: ${bin}/stylecast
     args: [topic, score, --sub, "${endpoint:sim}", --sub, "${endpoint:node}", --window, "5"]
-  # Foxglove (app or web) connects to ws://127.0.0.1:8765 and shows every topic; the status page
-  # is http://127.0.0.1:8765/ (stylecast view, docs/view.md). It prints both as it starts.
+  # Open http://127.0.0.1:8765/ in a browser: the walkers and their predicted windows in 3-D.
+  # Foxglove (app or web) connects to ws://127.0.0.1:8765 and shows every topic and the scene
+  # (stylecast view, docs/view.md). It prints both as it starts.
   - name: view
     exec: ${bin}/stylecast
     args: [view, --sub, "${endpoint:sim}", --sub, "${endpoint:node}", --port, "8765"]

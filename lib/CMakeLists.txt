@@ -28,8 +28,11 @@ stylecast_area(stylecast_transport DIRS transport DEPS stylecast_motion stylecas
 stylecast_area(stylecast_bag DIRS bag DEPS stylecast_transport PRIVATE_DEPS zstd::libzstd_shared ZLIB::ZLIB)
 # `stylecast view`: the Foxglove WebSocket protocol and HTTP on one port, on Boost.Beast/Asio
 # (header-only, private: no Boost header reaches a user of stylecast_view).
-stylecast_area(stylecast_view DIRS view DEPS stylecast_transport
+stylecast_area(stylecast_view DIRS view DEPS stylecast_transport stylecast_live stylecast_foxglove_msgs
                PRIVATE_DEPS stylecast_bag Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
+# The bus followed per subject: skeletons, forward kinematics of poses and windows (mm), for the
+# live consumers (`topic score`, the view's 3-D scene).
+stylecast_area(stylecast_live DIRS live DEPS stylecast_transport stylecast_eval)
 # Launch files (parsing, variables) and the process supervisor of `stylecast launch`.
 stylecast_area(stylecast_launch DIRS launch DEPS stylecast_motion PRIVATE_DEPS yaml-cpp)
 # Pictures: stick figures of motions over time and error-curve plots, PNG via cairo (private).

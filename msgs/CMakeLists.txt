@@ -34,7 +34,35 @@ add_custom_command(
   COMMENT "protoc: C++ for stylecast/msgs"
   VERBATIM)
 
+# Foxglove's 3-D scene (foxglove.SceneUpdate and what it uses), generated from npm's
+# @foxglove/schemas by scripts/foxglove-protos and committed: `stylecast view` publishes the scene
+# in the schema Foxglove's 3D panel reads. Under their own import path, foxglove/.
+file(GLOB foxglove_proto_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/foxglove/*.proto)
+set(foxglove_cpp_sources)
+set(foxglove_cpp_headers)
+foreach(file ${foxglove_proto_files})
+  get_filename_component(name ${file} NAME_WE)
+  list(APPEND foxglove_cpp_sources ${gen_dir}/foxglove/${name}.pb.cc)
+  list(APPEND foxglove_cpp_headers ${gen_dir}/foxglove/${name}.pb.h)
+endforeach()
+set(foxglove_protoc_paths --proto_path=foxglove=${CMAKE_CURRENT_SOURCE_DIR}/foxglove)
+foreach(dir ${Protobuf_INCLUDE_DIRS})
+  list(APPEND foxglove_protoc_paths --proto_path=${dir})
+endforeach()
+add_custom_command(
+  OUTPUT ${foxglove_cpp_sources} ${foxglove_cpp_headers}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+  COMMAND protobuf::protoc ${foxglove_protoc_paths} --cpp_out=${gen_dir} ${foxglove_proto_files}
+  DEPENDS ${foxglove_proto_files} protobuf::protoc
+  COMMENT "protoc: C++ for foxglove (the 3-D scene of stylecast view)"
+  VERBATIM)
+
 add_library(stylecast_msgs STATIC ${cpp_sources} ${cpp_headers})
+# Only the view links the scene's messages.
+add_library(stylecast_foxglove_msgs STATIC ${foxglove_cpp_sources} ${foxglove_cpp_headers})
+target_include_directories(stylecast_foxglove_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${gen_dir}>)
+target_link_libraries(stylecast_foxglove_msgs PUBLIC protobuf::libprotobuf)
+set_target_properties(stylecast_foxglove_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # SYSTEM: users of the messages get no warnings from generated headers.
 target_include_directories(stylecast_msgs SYSTEM PUBLIC $<BUILD_INTERFACE:${gen_dir}>
                                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "stylecast/model/adapt_options.hpp"
+
 namespace stylecast::node {
 
 struct NodeConfig {
@@ -40,7 +42,7 @@ struct NodeConfig {
   int pub_hwm = 1000;
   /// Test-time adaptation to style demonstrations (docs/node.md): gradient steps of
   /// MotionModel::adapt in a worker thread (0: b alone, applied at the next window).
-  int adapt_steps = 30;
+  int adapt_steps = model::AdaptOptions{}.steps;
   /// Wall-time budget of one adaptation (s); it stops after the step that passes it (0: none).
   double adapt_max_seconds = 2.0;
   /// Subjects holding an adapted decoder at once; beyond, demonstrations are served with b alone.

@@ -52,6 +52,7 @@ if(TARGET test_tools)
 endif()
 stylecast_unit_tests(transport stylecast_transport)
 stylecast_unit_tests(bag stylecast_bag ZLIB::ZLIB)  # zlib: the test checks the CRCs itself
+stylecast_unit_tests(view stylecast_view)
 stylecast_unit_tests(runtime stylecast_runtime_torch)  # the Eigen path against libtorch
 stylecast_unit_tests(launch stylecast_launch)
 if(TARGET stylecast_node)
@@ -130,11 +131,18 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
 endif()
 
 # stylecast view: a simulator and a node behind the Foxglove WebSocket server; npm's
-# @foxglove/ws-protocol client (tests/judges) subscribes and decodes with protobufjs.
+# @foxglove/ws-protocol client (tests/judges) subscribes and decodes with protobufjs; Debian's
+# chromium (npm's playwright-core) loads the page, vendored into build/share/stylecast/web.
 if(TARGET stylecast-node AND TARGET stylecast-sim)
   stylecast_integration_test(test_view_integration view/view_integration_test.cpp TIMEOUT 120
-    LIBS nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim)
+    LIBS nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim stylecast_web_page)
 endif()
+
+# Outside judge of the scene's schema: msgs/foxglove/*.proto are what npm's @foxglove/schemas
+# (tests/judges) generates, byte for byte.
+add_test(NAME foxglove_schemas_match_npm COMMAND node ${CMAKE_SOURCE_DIR}/scripts/foxglove-protos check
+                                                 ${CMAKE_SOURCE_DIR}/msgs/foxglove)
+set_tests_properties(foxglove_schemas_match_npm PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 60)
 
 # Reliability: every fault kind of the simulator at up to 10 % at once, a flood of subject ids,
 # stalled and slow subscribers (tests/integration/faults); the soak's 60 s smoke run is in

@@ -19,7 +19,7 @@
 #include "commands.hpp"
 #include "stylecast/common/cli.hpp"
 #include "stylecast/eval/live_score.hpp"
-#include "stylecast/kinematics/pose_vector.hpp"
+#include "stylecast/live/subject_streams.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
@@ -51,30 +51,6 @@ struct ScoreOptions {
 [[noreturn]] void fail(int code, const std::string& message) {
   std::cerr << "stylecast topic score: " << message << "\n";
   throw ExitRequest{code};
-}
-
-// What the scorer knows of a subject's stream: its skeleton, to run FK on real poses.
-struct SubjectStream {
-  std::optional<kinematics::Skeleton> skeleton;
-  tr::PoseLayout layout;
-  double mm_per_unit = 1.0;
-  double frame_time_s = 0.0;
-  std::uint64_t poses_without_skeleton = 0;
-  std::uint64_t undecodable = 0;
-};
-
-double ms_between(const google::protobuf::Timestamp& later, const google::protobuf::Timestamp& earlier) {
-  return std::chrono::duration<double, std::milli>(tr::to_system_time(later) - tr::to_system_time(earlier)).count();
-}
-
-std::string style_label(const msgs::StyleState& style) {
-  if (!style.name().empty()) return style.name();
-  switch (style.source()) {
-    case msgs::STYLE_SOURCE_HISTORY: return "(history)";
-    case msgs::STYLE_SOURCE_DEMONSTRATION: return "(demo)";
-    case msgs::STYLE_SOURCE_PRESET: return "(preset)";
-    default: return "-";
-  }
 }
 
 std::string number(const std::optional<double>& v, const char* format = "%6.1f") {
@@ -198,7 +174,7 @@ void run_score(const ScoreOptions& opt) {
               << " for pose/, skeleton/ and prediction/ (Ctrl-C to stop)" << std::endl;
   }
 
-  std::map<std::string, SubjectStream> streams;
+  live::SubjectStreams streams;
   const Clock::time_point start = Clock::now();
   const Clock::time_point deadline =
       opt.duration_s > 0 ? start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opt.duration_s))
@@ -222,53 +198,13 @@ void run_score(const ScoreOptions& opt) {
     if (received && *received) {
       const tr::Envelope& env = **received;
       const Clock::time_point t = Clock::now();
-      SubjectStream& stream = streams[env.topic.name];
-      if (const auto* sk = std::get_if<msgs::Skeleton>(&env.message)) {
-        if (!stream.skeleton || stream.layout.skeleton_id != sk->stable_id()) {
-          auto skeleton = tr::skeleton_from_msg(*sk);
-          if (skeleton) {
-            try {
-              stream.mm_per_unit = eval::millimetres_per_unit(skeleton->length_unit);
-              stream.layout = tr::PoseLayout::of(*skeleton);
-              stream.frame_time_s = sk->frame_time_s();
-              stream.skeleton = std::move(*skeleton);
-            } catch (const std::invalid_argument&) {
-              ++stream.undecodable;
-            }
-          }
-        }
-      } else if (const auto* pose = std::get_if<msgs::PoseFrame>(&env.message)) {
-        ++poses;
-        if (!stream.skeleton) {
-          ++stream.poses_without_skeleton;
-        } else if (auto p = tr::pose_from_msg(stream.layout, *pose)) {
-          eval::ObservedFrame frame;
-          frame.frame_index = pose->frame_index();
-          frame.frame_time_s = stream.frame_time_s;
-          frame.positions_mm = kinematics::forward_kinematics(*stream.skeleton, *p) * stream.mm_per_unit;
-          scorer.add_observed(env.topic.name, std::move(frame), t);
-        } else {
-          ++stream.undecodable;
-        }
-      } else if (const auto* w = std::get_if<msgs::PredictedWindow>(&env.message)) {
-        ++predictions;
-        if (stream.skeleton) {
-          if (auto poses_of = tr::window_from_msg(stream.layout, *w)) {
-            eval::PredictionSample sample;
-            sample.first_frame_index = w->first_frame_index();
-            sample.frame_time_s = w->frames().frame_time_s();
-            for (auto& jp : poses_of->joint_positions) sample.positions_mm.push_back(jp * stream.mm_per_unit);
-            sample.window_latency_ms = ms_between(w->header().publish_time(), w->header().capture_time());
-            sample.compute_latency_ms =
-                std::chrono::duration<double, std::milli>(tr::to_nanoseconds(w->compute_latency())).count();
-            sample.style = style_label(w->style());
-            if (!sample.positions_mm.empty() && sample.frame_time_s > 0)
-              scorer.add_prediction(env.topic.name, std::move(sample), t);
-          } else {
-            ++stream.undecodable;
-          }
-        }
-      }
+      if (std::holds_alternative<msgs::PoseFrame>(env.message)) ++poses;
+      if (std::holds_alternative<msgs::PredictedWindow>(env.message)) ++predictions;
+      live::StreamUpdate update = streams.add(env);
+      if (update.kind == live::StreamUpdate::Kind::kObserved)
+        scorer.add_observed(update.subject, std::move(update.observed), t);
+      else if (update.kind == live::StreamUpdate::Kind::kPredicted)
+        scorer.add_prediction(update.subject, std::move(update.prediction), t);
     }
     const Clock::time_point after = Clock::now();
     if (!hinted && !opt.quiet && predictions == 0 && after - start >= kSilenceHint) {
@@ -321,7 +257,7 @@ void run_score(const ScoreOptions& opt) {
     std::cout << std::flush;
   }
   if (!opt.quiet)
-    for (const auto& [name, stream] : streams)
+    for (const auto& [name, stream] : streams.subjects())
       if (stream.undecodable > 0)  // frames before the first (latched) skeleton are normal for a late joiner
         std::cerr << "stylecast topic score: " << name << ": " << stream.undecodable
                   << " messages not of its skeleton ignored (" << stream.poses_without_skeleton

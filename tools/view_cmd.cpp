@@ -1,7 +1,9 @@
-// stylecast view: the stylecast bus for Foxglove. Subscribes like `stylecast topic` and serves
-// every topic over the Foxglove WebSocket protocol (view/foxglove_server.hpp) on one port,
-// with a status page over plain HTTP on the same port.
+// stylecast view: the stylecast bus for Foxglove and the browser. Subscribes like `stylecast
+// topic` and serves every topic, and the 3-D scene built from them (view/scene.hpp), over the
+// Foxglove WebSocket protocol (view/foxglove_server.hpp) on one port; plain HTTP on the same port
+// serves the page (web/, from <bin>/../share/stylecast/web) and a status page.
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -21,11 +23,30 @@ struct ViewOptions {
   Subscription sub{"stylecast view", {}, {}, {}, {}};
   view::FoxgloveServerOptions server;
   std::string port_file;
+  std::string web_root;
+  bool no_scene = false;
   double duration_s = 0;
   bool quiet = false;
 };
 
-void run_view(const ViewOptions& opt) {
+// The page beside the binaries: build/bin -> build/share/stylecast/web, PREFIX/bin -> PREFIX/share/...
+std::filesystem::path default_web_root() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const std::filesystem::path root = exe.parent_path().parent_path() / "share" / "stylecast" / "web";
+  return std::filesystem::exists(root / "index.html") ? root : std::filesystem::path();
+}
+
+void run_view(ViewOptions opt) {
+  if (!opt.web_root.empty()) {
+    if (!std::filesystem::exists(std::filesystem::path(opt.web_root) / "index.html"))
+      fail(opt.sub.command, kExitBadArguments, "--web-root " + opt.web_root + ": no index.html there");
+    opt.server.web_root = opt.web_root;
+  } else {
+    opt.server.web_root = default_web_root();
+  }
+  if (opt.no_scene) opt.server.scene.reset();
   Connection connection = open_subscriber(opt.sub);
   const std::vector<TopicFilter> filters = parse_filters(opt.sub.command, opt.sub.topics);
   std::unique_ptr<view::FoxgloveServer> server;
@@ -38,8 +59,9 @@ void run_view(const ViewOptions& opt) {
   if (!opt.port_file.empty()) write_file_atomically(opt.port_file, std::to_string(server->port()) + "\n");
   if (!opt.quiet)
     std::cerr << opt.sub.command << ": " << filters_text(opt.sub.topics) << " from " << endpoints_text(opt.sub.endpoints)
-              << "; Foxglove: open ws://" << host << ":" << server->port() << " ; page: http://" << host << ":"
-              << server->port() << "/" << std::endl;
+              << "; Foxglove: open ws://" << host << ":" << server->port() << " ; "
+              << (opt.server.web_root.empty() ? "status" : "page") << ": http://" << host << ":" << server->port() << "/"
+              << std::endl;
   ReceiveLoop loop(opt.sub, connection.subscriber, opt.duration_s, opt.quiet);
   while (!loop.done()) {
     std::optional<Received> r = loop.next();
@@ -50,7 +72,7 @@ void run_view(const ViewOptions& opt) {
   server.reset();
   if (!opt.quiet)
     std::cerr << opt.sub.command << ": stopped: " << c.channels << " channels, " << c.messages_in << " messages in, "
-              << c.messages_sent << " sent to " << c.clients_connected << " client(s), " << c.messages_dropped
+              << c.scene_updates << " scene updates, " << c.messages_sent << " sent to " << c.clients_connected << " client(s), " << c.messages_dropped
               << " dropped for slow clients" << std::endl;
 }
 
@@ -73,12 +95,18 @@ void add_view_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--port-file", opt->port_file, "Write the port to FILE once listening (for --port 0)");
   cmd->add_option("--duration", opt->duration_s, "Seconds to serve (default: until Ctrl-C)")->check(stylecast::cli::positive());
+  cmd->add_option("--web-root", opt->web_root,
+                  "Directory of the page served at / (default: share/stylecast/web beside the binaries)")
+      ->type_name("DIR");
+  cmd->add_flag("--no-scene", opt->no_scene, "Do not publish the 3-D scene (" + std::string(view::kSceneTopic) + ")");
   cmd->add_flag("-q,--quiet", opt->quiet, "No start and end lines on stderr");
   add_curve_client_options(cmd, opt->sub.curve_key, opt->sub.curve_server_key);
   cmd->footer(
       "Every topic becomes a Foxglove channel with its protobuf schema (the FileDescriptorSet of msgs/), advertised\n"
-      "as it first appears; Foxglove decodes and plots any field. A client too slow for the stream loses messages,\n"
-      "counted at the end; the others do not wait for it.\n"
+      "as it first appears; Foxglove decodes and plots any field. The 3-D scene (channel /stylecast/scene,\n"
+      "foxglove.SceneUpdate: observed skeletons, predicted ghosts, style and live MPJPE per subject; metres, Z up)\n"
+      "is what Foxglove's 3D panel and the page at http://HOST:PORT/ draw. The status page: /status.\n"
+      "A client too slow for the stream loses messages, counted at the end; the others do not wait for it.\n"
       "Exit codes: 0 done (also after Ctrl-C), 1 bad endpoint or a port that does not listen, 2 bad command line");
   cmd->callback([opt] { run_view(*opt); });
 }

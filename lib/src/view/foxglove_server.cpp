@@ -94,6 +94,7 @@ class FoxgloveServer::Impl {
   class Session;
 
   explicit Impl(FoxgloveServerOptions options) : options_(std::move(options)), acceptor_(io_) {
+    if (options_.scene) scene_.emplace(*options_.scene);
     beast::error_code ec;
     const auto address = net::ip::make_address(options_.address, ec);
     if (ec) throw InputError(options_.address, "not an IP address: " + ec.message());
@@ -137,6 +138,16 @@ class FoxgloveServer::Impl {
     net::post(io_, [this, topic = frames[0], type = frames[1], payload, receive_time_ns] {
       deliver(topic, type, payload, receive_time_ns);
     });
+    if (scene_) {
+      std::lock_guard<std::mutex> lock(scene_mutex_);
+      if (auto update = scene_->add(*decoded, std::chrono::steady_clock::now(), receive_time_ns)) {
+        ++counts_.scene_updates;
+        auto scene = std::make_shared<const std::string>(update->SerializeAsString());
+        net::post(io_, [this, scene, receive_time_ns] {
+          deliver(kSceneTopic, foxglove::SceneUpdate::descriptor()->full_name(), scene, receive_time_ns);
+        });
+      }
+    }
     return true;
   }
 
@@ -146,6 +157,7 @@ class FoxgloveServer::Impl {
     c.clients_now = counts_.clients_now;
     c.channels = counts_.channels;
     c.messages_in = counts_.messages_in;
+    c.scene_updates = counts_.scene_updates;
     c.messages_sent = counts_.messages_sent;
     c.messages_dropped = counts_.messages_dropped;
     c.http_requests = counts_.http_requests;
@@ -174,7 +186,7 @@ class FoxgloveServer::Impl {
   std::string status_page() const;
 
   struct AtomicCounts {
-    std::atomic<std::uint64_t> clients_connected{0}, clients_now{0}, channels{0}, messages_in{0}, messages_sent{0},
+    std::atomic<std::uint64_t> clients_connected{0}, clients_now{0}, channels{0}, messages_in{0}, scene_updates{0}, messages_sent{0},
         messages_dropped{0}, http_requests{0};
   } counts_;
   std::atomic<int> sessions_alive_{0};
@@ -193,6 +205,9 @@ class FoxgloveServer::Impl {
   std::map<std::string, std::string> schemas_;  // type -> base64 FileDescriptorSet
   std::uint32_t next_channel_ = 1;
   std::set<std::shared_ptr<Session>> sessions_;
+  // The scene is built on the publisher's thread (publish()), not the io thread.
+  std::mutex scene_mutex_;
+  std::optional<SceneBuilder> scene_;
 };
 
 // One WebSocket client.
@@ -379,7 +394,8 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     }
     std::string target(request_.target());
     if (const auto q = target.find('?'); q != std::string::npos) target.resize(q);
-    if (target == "/" && server_.options().web_root.empty()) {
+    // The status page at /status, and at / when there is no page to serve.
+    if (target == "/status" || (target == "/" && server_.options().web_root.empty())) {
       respond(http::status::ok, "text/html; charset=utf-8", server_.status_page());
       return;
     }

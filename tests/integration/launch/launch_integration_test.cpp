@@ -372,6 +372,7 @@ TEST(LaunchPipeline, DemoLaunchFileRunsAndScoresBothSubjects) {
             std::string::npos)
       << err;
   EXPECT_NE(err.find("Foxglove: open ws://127.0.0.1:8765"), std::string::npos) << err;  // the view says where
+  EXPECT_NE(err.find("page: http://127.0.0.1:8765/"), std::string::npos) << err;        // and the page
 }
 
 // The H3.6M launch file: one subject at 25 fps, horizons in whole frames (80/200/320 ms).

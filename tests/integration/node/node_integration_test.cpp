@@ -300,8 +300,8 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   }
   EXPECT_GT(first_adapted, 90u);  // the demo comes at 3 s = frame 90
   EXPECT_GT(adapt_seconds, 0.0);
-  EXPECT_LT(adapt_seconds, 60.0);  // 0.5-0.9 s in Release, 5.5-7.5 s under ASan: a sanity bound only
-  EXPECT_EQ(adapt_steps, 30u) << "the default --adapt-steps, all taken without a budget";
+  EXPECT_LT(adapt_seconds, 60.0);  // 1-2 s in Release, 11-15 s under ASan: a sanity bound only
+  EXPECT_EQ(adapt_steps, 60u) << "the default --adapt-steps, all taken without a budget";
   EXPECT_EQ(run.status->adaptations_done(), 1u);
   EXPECT_EQ(run.status->adapted_subjects(), 1u);
   EXPECT_GT(run.status->adapted_bytes(), 100000u);

@@ -98,7 +98,7 @@ TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvert
   EXPECT_GT(window["frames"]["frame_count"].get<int>(), 0);
 
   // Plain HTTP on the same port: the status page lists the topics.
-  const std::string page = http_exchange(port, "GET / HTTP/1.1\r\nHost: localhost\r\n\r\n");
+  const std::string page = http_exchange(port, "GET /status HTTP/1.1\r\nHost: localhost\r\n\r\n");
   EXPECT_EQ(page.rfind("HTTP/1.1 200", 0), 0u) << page;
   EXPECT_NE(page.find("pose/walker"), std::string::npos) << page;
   // A WebSocket client of another subprotocol is refused.
@@ -122,6 +122,84 @@ TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvert
   EXPECT_EQ(hold->wait_for_exit(10s), 0) << read_text(dir / "hold.out") << read_text(dir / "hold.err");
   EXPECT_NE(read_text(dir / "hold.out").find("closed 1001"), std::string::npos) << read_text(dir / "hold.out");
   EXPECT_NE(read_text(dir / "view.err").find("sent to 2 client(s)"), std::string::npos) << read_text(dir / "view.err");
+}
+
+// The 3-D scene: npm's Foxglove client decodes /stylecast/scene with protobufjs from the schema
+// the server advertised (foxglove.SceneUpdate), and Debian's chromium, headless (npm's
+// playwright-core), loads the page at /, which draws the same scene: its screenshots are
+// neither blank nor constant over a second.
+TEST(ViewIntegration, TheSceneDecodesInFoxglovesClientAndThePageDrawsItInHeadlessChromium) {
+  const fs::path take = test::take("walk_normal_001");
+  if (!fs::exists(take)) GTEST_SKIP() << "absent: " << take;
+  if (!fs::exists(kJudges / "node_modules" / "playwright-core")) GTEST_SKIP() << "npm judges not installed";
+  if (!fs::exists("/usr/bin/chromium")) GTEST_SKIP() << "Debian's chromium not installed (scripts/setup)";
+  ASSERT_TRUE(fs::exists(kBin / ".." / "share" / "stylecast" / "web" / "three.module.js"))
+      << "three.js is not vendored into the build (npm ci --prefix web, then cmake)";
+  TempDir dir("stylecast_view_page_");
+  auto start = [&](const std::string& name, std::vector<std::string> argv) {
+    return std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
+  };
+  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--bvh", take.string(), "--subject", "walker", "--loop",
+                           "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (dir / "sim.ep").string(), "-q"});
+  const std::string sim_ep = wait_endpoint(dir / "sim.ep", *sim, 20s);
+  ASSERT_FALSE(sim_ep.empty()) << read_text(dir / "sim.err");
+  auto node = start("node", {(kBin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
+                             "--endpoint-file", (dir / "node.ep").string(), "--model", kModel.string()});
+  const std::string node_ep = wait_endpoint(dir / "node.ep", *node, 30s);
+  ASSERT_FALSE(node_ep.empty()) << read_text(dir / "node.err");
+  auto view = start("view", {(kBin / "stylecast").string(), "view", "--sub", sim_ep, node_ep, "--port", "0",
+                             "--port-file", (dir / "view.port").string()});
+  const std::string port_text = wait_endpoint(dir / "view.port", *view, 20s);
+  ASSERT_FALSE(port_text.empty()) << read_text(dir / "view.err");
+  const int port = std::stoi(port_text);
+
+  auto judge = start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
+                               "ws://127.0.0.1:" + port_text, "20", "/stylecast/scene"});
+  ASSERT_EQ(judge->wait_for_exit(60s), 0) << read_text(dir / "judge.err") << read_text(dir / "judge.out");
+  const Json got = Json::parse(read_text(dir / "judge.out"));
+  Json scene_channel;
+  for (const Json& c : got["channels"])
+    if (c["topic"] == "/stylecast/scene") scene_channel = c;
+  ASSERT_FALSE(scene_channel.is_null()) << got.dump();
+  EXPECT_EQ(scene_channel["schemaName"], "foxglove.SceneUpdate");
+  EXPECT_EQ(scene_channel["encoding"], "protobuf");
+  const Json& update = got["topics"]["/stylecast/scene"]["first"]["message"];
+  ASSERT_TRUE(update.contains("entities")) << update.dump();
+  bool bones = false;
+  for (const Json& e : update["entities"]) {
+    EXPECT_EQ(e["frame_id"], "stylecast");
+    if (e["id"] == "walker/observed") {
+      const Json& points = e["lines"][0]["points"];
+      bones = points.size() >= 2 * 10 && points.size() % 2 == 0;
+      // Metres, Z up: a standing person's joints are between the floor and 2.5 m.
+      for (const Json& p : points) {
+        EXPECT_GT(p.value("z", 0.0), -0.1) << p.dump();
+        EXPECT_LT(p.value("z", 0.0), 2.5) << p.dump();
+      }
+    }
+  }
+  EXPECT_TRUE(bones) << update.dump();
+
+  // HTTP: the page and its vendored three.js, the status page at /status.
+  const std::string index = http_exchange(port, "GET / HTTP/1.1\r\nHost: localhost\r\n\r\n");
+  EXPECT_EQ(index.rfind("HTTP/1.1 200", 0), 0u) << index;
+  EXPECT_NE(index.find("view.js"), std::string::npos) << index;
+  const std::string three = http_exchange(port, "GET /three.module.js HTTP/1.1\r\nHost: localhost\r\n\r\n");
+  EXPECT_EQ(three.rfind("HTTP/1.1 200", 0), 0u) << three.substr(0, 200);
+  EXPECT_NE(three.find("text/javascript"), std::string::npos) << three.substr(0, 200);
+
+  auto browser = start("browser", {"/usr/bin/env", "node", (kJudges / "page_check.mjs").string(),
+                                   "http://127.0.0.1:" + port_text + "/", dir.path().string(), "walker"});
+  ASSERT_EQ(browser->wait_for_exit(60s), 0) << read_text(dir / "browser.out") << read_text(dir / "browser.err");
+  const Json page = Json::parse(read_text(dir / "browser.out"));
+  EXPECT_TRUE(page["errors"].empty()) << page.dump();
+  EXPECT_NE(page["view"]["subjects"]["walker"]["label"].get<std::string>().find("walker"), std::string::npos) << page.dump();
+  // Not blank: the skeletons, the grid and the labels; not constant: the person walks.
+  EXPECT_GT(page["pixels"]["unlike_background"].get<double>(), 0.01) << page.dump();
+  EXPECT_GT(page["pixels"]["distinct_colours"].get<int>(), 20) << page.dump();
+  EXPECT_GT(page["pixels"]["changed"].get<double>(), 0.001) << page.dump();
+  view->send_signal(SIGINT);
+  EXPECT_EQ(view->wait_for_exit(10s), 0) << read_text(dir / "view.err");
 }
 
 }  // namespace

@@ -13,7 +13,7 @@ namespace stylecast::model {
 /// then b and the weights in `scope` with an L2 pull back to the trained ones. The trained
 /// model is never changed: adaptation returns an adapted copy.
 struct AdaptOptions {
-  int steps = 30;             ///< gradient steps in all (0: no adaptation, b = q_phi's mean)
+  int steps = 60;             ///< gradient steps in all (0: no adaptation, b = q_phi's mean); 60: chosen on the validation model (README)
   int latent_steps = 10;      ///< of which the first adapt b alone
   double lr_latent = 0.05;    ///< Adam's step on b
   double lr_weights = 2e-3;   ///< Adam's step on the weights

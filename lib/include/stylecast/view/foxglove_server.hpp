@@ -8,17 +8,23 @@
 // appears; subscribe / unsubscribe from clients; binary Message Data (opcode 0x01, subscription
 // id, receive time in ns, the protobuf payload as it came off the wire). No client publishing,
 // parameters or services (not advertised in serverInfo's capabilities); anything else a client
-// sends is answered with a status message and ignored.
+// sends is answered with a status message and ignored. HTTP: the files of the web root (the
+// page, web/) and the status page at /status (also at / without a web root).
 //
 // Threads: the server runs its sockets on a thread of its own (Boost.Asio, private to
 // lib/src/view); publish() may be called from any thread and never blocks on a client. A slow
 // client's queue is bounded: messages beyond it are dropped for that client alone and counted.
+//
+// Besides the topics it was given, it publishes the 3-D scene built from them (view/scene.hpp,
+// foxglove.SceneUpdate) on kSceneTopic, which Foxglove's 3D panel and the page at "/" draw.
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "stylecast/transport/codec.hpp"
+#include "stylecast/view/scene.hpp"
 
 namespace stylecast::view {
 
@@ -26,10 +32,13 @@ struct FoxgloveServerOptions {
   std::string address = "127.0.0.1";  ///< where to listen ("0.0.0.0": every interface)
   int port = 8765;                    ///< 0: a free port (see FoxgloveServer::port)
   std::string name = "stylecast";     ///< serverInfo.name
-  /// Files served over HTTP under "/" (index.html for "/"); empty: the built-in status page.
+  /// Files served over HTTP under "/" (index.html for "/"); empty: the status page at "/".
   std::filesystem::path web_root;
   /// Messages queued per client before new ones are dropped for it.
   std::size_t client_queue = 512;
+  /// The 3-D scene (view/scene.hpp) on channel kSceneTopic, built from the messages published;
+  /// nullopt: none.
+  std::optional<SceneOptions> scene = SceneOptions{};
 };
 
 struct FoxgloveServerCounts {
@@ -37,6 +46,7 @@ struct FoxgloveServerCounts {
   std::uint64_t clients_now = 0;
   std::uint64_t channels = 0;
   std::uint64_t messages_in = 0;        ///< publish() calls with a valid message
+  std::uint64_t scene_updates = 0;      ///< SceneUpdate messages built from them
   std::uint64_t messages_sent = 0;      ///< Message Data frames queued to clients
   std::uint64_t messages_dropped = 0;   ///< not queued: a client's queue was full
   std::uint64_t http_requests = 0;
