@@ -56,7 +56,11 @@ install(DIRECTORY ${STYLECAST_MSGS_GEN_DIR}/stylecast/msgs DESTINATION ${CMAKE_I
 
 # The wire schemas: .proto files under their import path, the descriptor set, Python modules.
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/msgs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/proto/stylecast/msgs
-        COMPONENT dev FILES_MATCHING PATTERN "*.proto")
+        COMPONENT dev FILES_MATCHING PATTERN "*.proto" PATTERN "foxglove" EXCLUDE)
+# Foxglove's scene schemas (what stylecast view publishes on /stylecast/scene), under their own
+# import path foxglove/.
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/msgs/foxglove DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/proto COMPONENT dev
+        FILES_MATCHING PATTERN "*.proto")
 install(FILES ${STYLECAST_MSGS_DESCRIPTOR_SET} DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/proto COMPONENT dev)
 install(DIRECTORY ${STYLECAST_MSGS_PYTHON_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/python COMPONENT dev)
 
