@@ -18,7 +18,7 @@ function(stylecast_fuzzer name source)
 endfunction()
 
 stylecast_fuzzer(fuzz_bvh fuzz_bvh.cpp stylecast_motion)
-stylecast_fuzzer(fuzz_codec fuzz_codec.cpp stylecast_transport)
+stylecast_fuzzer(fuzz_codec fuzz_codec.cpp stylecast_transport stylecast_view)
 stylecast_fuzzer(fuzz_launch fuzz_launch.cpp stylecast_launch)
 stylecast_fuzzer(fuzz_bag fuzz_bag.cpp stylecast_bag)
 # node/config.cpp through its library (stylecast_node), the trainer's reader through stylecast_train.

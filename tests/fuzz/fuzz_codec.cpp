@@ -12,10 +12,14 @@
 //   - summaries (stylecast topic echo) and the JSON form render without throwing;
 //   - encode() of it decodes again to the same message (deterministic serialization);
 //   - the conversions a node applies (skeleton_from_msg, pose_from_msg, clip_from_msg,
-//     window_from_msg) accept it against its own layout: decode and conversion agree.
+//     window_from_msg) accept it against its own layout: decode and conversion agree;
+//   - the 3-D scene of `stylecast view` (view/scene.hpp) takes it, after the input's earlier
+//     messages (a skeleton, then poses and windows of it), without throwing, and what it
+//     builds serializes.
 #include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 
+#include <chrono>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -25,6 +29,7 @@
 #include "stylecast/transport/codec.hpp"
 #include "stylecast/transport/convert.hpp"
 #include "stylecast/transport/message_summary.hpp"
+#include "stylecast/view/scene.hpp"
 
 namespace {
 
@@ -130,12 +135,23 @@ void check_accepted(const tr::Multipart& frames, const tr::Envelope& envelope) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Reader in(data, size);
+  stylecast::view::SceneOptions scene_options;
+  scene_options.score_period = std::chrono::milliseconds(0);
+  stylecast::view::SceneBuilder scene(scene_options);
+  const auto start = std::chrono::steady_clock::now();
   for (std::size_t record = 0; record < kMaxRecords && !in.done(); ++record) {
     tr::Multipart frames(std::min<std::size_t>(in.u32(), kMaxFrames));
     for (std::string& frame : frames) frame = in.bytes(in.u32());
     const auto decoded = tr::decode(frames);
     if (decoded) {
       check_accepted(frames, *decoded);
+      try {
+        const auto update = scene.add(*decoded, start + std::chrono::milliseconds(33 * record), record);
+        if (update && update->SerializeAsString().empty() && update->entities_size() > 0)
+          contract_broken("fuzz_codec", "a scene update with entities serializes to nothing");
+      } catch (const std::exception& e) {
+        contract_broken("fuzz_codec", std::string("the view's scene threw: ") + e.what());
+      }
     } else {
       (void)tr::summarize(decoded.error());  // the log line of a rejection
     }
