@@ -62,6 +62,7 @@ add_subdirectory(tools)
 add_subdirectory(sim)
 add_subdirectory(node)
 add_subdirectory(web)
+add_subdirectory(ros1)
 # cmake --install, find_package(stylecast), pkg-config, CPack's Debian packages (cmake/install.cmake).
 include(cmake/install.cmake)
 

@@ -138,6 +138,13 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
     LIBS nlohmann_json::nlohmann_json RUNS stylecast stylecast-node stylecast-sim stylecast_web_page)
 endif()
 
+# stylecast-ros1 (where Debian's ROS 1 is installed): a ROS master, a sim, a node and the bridge;
+# ROS's own `rostopic echo` receives the MarkerArray.
+if(TARGET stylecast-ros1 AND TARGET stylecast-node AND TARGET stylecast-sim)
+  stylecast_integration_test(test_ros1_integration ros1/ros1_bridge_test.cpp TIMEOUT 180
+    LIBS stylecast_transport yaml-cpp RUNS stylecast-ros1 stylecast-node stylecast-sim)
+endif()
+
 # Outside judge of the scene's schema: msgs/foxglove/*.proto are what npm's @foxglove/schemas
 # (tests/judges) generates, byte for byte.
 add_test(NAME foxglove_schemas_match_npm COMMAND node ${CMAKE_SOURCE_DIR}/scripts/foxglove-protos check

@@ -18,6 +18,12 @@ double ms_between(const google::protobuf::Timestamp& later, const google::protob
 
 }  // namespace
 
+Eigen::Vector3d to_z_up_metres(const Eigen::Vector3d& mm, int up_axis) {
+  const Eigen::Vector3d m = mm / 1000.0;
+  if (up_axis == 1) return {m.x(), -m.z(), m.y()};
+  return m;
+}
+
 std::string style_label(const msgs::StyleState& style) {
   if (!style.name().empty()) return style.name();
   switch (style.source()) {

@@ -26,13 +26,6 @@ void set_colour(foxglove::Color* c, const Rgba& rgba, double alpha_scale = 1.0) 
   c->set_a(rgba.a * alpha_scale);
 }
 
-// mm in the skeleton's frame -> metres, Z up.
-Eigen::Vector3d to_scene(const Eigen::Vector3d& mm, int up_axis) {
-  const Eigen::Vector3d m = mm / 1000.0;
-  if (up_axis == 1) return {m.x(), -m.z(), m.y()};  // Y-up: +90 degrees about X
-  return m;
-}
-
 std::string format(const char* f, double v) {
   char text[32];
   std::snprintf(text, sizeof text, f, v);
@@ -109,7 +102,7 @@ std::optional<foxglove::SceneUpdate> SceneBuilder::add(const transport::Envelope
       const int p = skeleton.parents[j];
       if (p < 0 || j == skeleton.translation_joint) continue;
       for (int k : {p, j}) {
-        const Eigen::Vector3d v = to_scene(mm.row(k).transpose(), skeleton.up_axis);
+        const Eigen::Vector3d v = live::to_z_up_metres(mm.row(k).transpose(), skeleton.up_axis);
         foxglove::Point3* point = line->add_points();
         point->set_x(v.x());
         point->set_y(v.y());
@@ -143,7 +136,7 @@ std::optional<foxglove::SceneUpdate> SceneBuilder::add(const transport::Envelope
     // The label follows the head (the highest joint).
     Eigen::Vector3d top(0, 0, -1e300), sum = Eigen::Vector3d::Zero();
     for (int j = 0; j < skeleton.joint_count(); ++j) {
-      const Eigen::Vector3d v = to_scene(update.observed.positions_mm.row(j).transpose(), skeleton.up_axis);
+      const Eigen::Vector3d v = live::to_z_up_metres(update.observed.positions_mm.row(j).transpose(), skeleton.up_axis);
       sum += v;
       top.z() = std::max(top.z(), v.z());
     }

@@ -11,6 +11,8 @@
 #include <optional>
 #include <string>
 
+#include <Eigen/Core>
+
 #include "stylecast/eval/live_score.hpp"
 #include "stylecast/kinematics/skeleton.hpp"
 #include "stylecast/transport/codec.hpp"
@@ -36,6 +38,11 @@ struct StreamUpdate {
   eval::ObservedFrame observed;        ///< kObserved
   eval::PredictionSample prediction;   ///< kPredicted (style, latencies included)
 };
+
+/// A position in millimetres in a skeleton's world frame (up_axis 1: Y up, 2: Z up) -> metres,
+/// Z up, the frame of ROS and Foxglove: a Y-up frame is turned +90 degrees about X,
+/// (x, y, z) -> (x, -z, y), a proper rotation (no mirror).
+Eigen::Vector3d to_z_up_metres(const Eigen::Vector3d& mm, int up_axis);
 
 /// "angry", or what conditioned the window when it has no name: "(history)", "(demo)", "(preset)".
 std::string style_label(const msgs::StyleState& style);
