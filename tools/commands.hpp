@@ -26,6 +26,7 @@ void add_view_command(CLI::App& app);      // stylecast view --sub EP ... --port
 
 // In stylecast-ml (ml_main.cpp, libtorch), run by stylecast for these commands:
 void add_eval_commands(CLI::App& app);  // stylecast eval h36m ...
+void add_eval_bvh_command(CLI::App& app);  // stylecast eval bvh DIR|FILE... --model DIR (after add_eval_commands)
 void add_train_commands(CLI::App& app);    // stylecast train --config FILE.yaml, train-classifier
 void add_predict_commands(CLI::App& app);  // stylecast predict --model DIR --context FILE ...
 void add_style_eval_commands(CLI::App& app);  // stylecast eval style (after add_eval_commands)

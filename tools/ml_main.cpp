@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "stylecast 0.1.0");
   stylecast::tools::add_eval_commands(app);
+  stylecast::tools::add_eval_bvh_command(app);
   stylecast::tools::add_train_commands(app);
   stylecast::tools::add_predict_commands(app);
   stylecast::tools::add_style_eval_commands(app);
