@@ -1,0 +1,135 @@
+// kinematics/retarget.hpp: names of the common conventions, and poses carried between a
+// skeleton and a renamed, Z-up, metre, A-pose copy of it.
+#include "stylecast/kinematics/retarget.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "stylecast/common/error.hpp"
+#include "stylecast/kinematics/rotation.hpp"
+#include "test_support.hpp"
+
+namespace stylecast::kinematics {
+namespace {
+
+using Side = JointMeaning::Side;
+
+TEST(JointMeaning, TheConventionsNamesMeanTheSameParts) {
+  struct Case {
+    const char* name;
+    Side side;
+    const char* part;
+  };
+  const Case cases[] = {
+      {"mixamorig:LeftUpLeg", Side::kLeft, "thigh"}, {"thigh.L", Side::kLeft, "thigh"},
+      {"LThigh", Side::kLeft, "thigh"},              {"UpperLeg_L", Side::kLeft, "thigh"},
+      {"L_Hip", Side::kLeft, "thigh"},               {"RightLeg", Side::kRight, "shin"},
+      {"shin.R", Side::kRight, "shin"},              {"LowerLeg_R", Side::kRight, "shin"},
+      {"Hips", Side::kCentre, "hips"},               {"Hip", Side::kCentre, "hips"},
+      {"Armature|Hips", Side::kCentre, "hips"},      {"mixamorig:Spine1", Side::kCentre, "chest"},
+      {"Chest", Side::kCentre, "chest"},             {"LeftForeArm", Side::kLeft, "forearm"},
+      {"LFArm", Side::kLeft, "forearm"},             {"upper_arm.L", Side::kLeft, "upper_arm"},
+      {"UpperArm_R", Side::kRight, "upper_arm"},     {"RightToeBase", Side::kRight, "toe"},
+      {"Toes_L", Side::kLeft, "toe"},                {"Shoulder_L", Side::kLeft, "shoulder"},
+      {"LeftShoulder", Side::kLeft, "shoulder"},     {"joint_Root", Side::kCentre, ""},
+  };
+  for (const Case& c : cases) {
+    const JointMeaning m = joint_meaning(c.name);
+    EXPECT_EQ(m.part, c.part) << c.name;
+    EXPECT_EQ(m.side, c.side) << c.name;
+  }
+}
+
+// A small Bandai-Namco-like skeleton (Y up, cm, T-pose arm) and its copy as another rig would
+// export it (Mixamo names, Z up, metres), optionally with the arm hanging in an A-pose.
+Skeleton bandai_like() {
+  Skeleton s;
+  s.joint_names = {"joint_Root", "Hips", "Spine", "Head", "UpperArm_L", "LowerArm_L", "UpperLeg_L", "LowerLeg_L", "Foot_L"};
+  s.parents = {-1, 0, 1, 2, 2, 4, 1, 6, 7};
+  s.offsets = {{0, 0, 0},   {0, 95, 0},  {0, 20, 0},   {0, 40, 0},  {15, 30, 0},
+               {28, 0, 0},  {9, -5, 0},  {0, -42, 0},  {0, -40, 3}};
+  s.end_sites.assign(s.parents.size(), std::nullopt);
+  s.rotation_orders.assign(s.parents.size(), EulerOrder::kZXY);
+  s.translation_joint = 1;
+  s.up_axis = 1;
+  s.length_unit = "cm";
+  return s;
+}
+
+Skeleton exported(bool a_pose) {
+  Skeleton s = bandai_like();
+  s.joint_names = {"Armature", "mixamorig:Hips", "mixamorig:Spine", "mixamorig:Head", "mixamorig:LeftArm",
+                   "mixamorig:LeftForeArm", "mixamorig:LeftUpLeg", "mixamorig:LeftLeg", "mixamorig:LeftFoot"};
+  const Eigen::Matrix3d c = up_axis_change(1, 2);
+  for (auto& o : s.offsets) o = c * o / 100.0;
+  // A-pose: the upper arm (UpperArm_L -> LowerArm_L) hangs 46 degrees below level.
+  if (a_pose) s.offsets[5] = c * Eigen::Vector3d(28 * std::cos(0.8), -28 * std::sin(0.8), 0) / 100.0;
+  s.up_axis = 2;
+  s.length_unit = "m";
+  return s;
+}
+
+Eigen::VectorXd random_pose(const Skeleton& s, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> angle(-0.6, 0.6);
+  Eigen::VectorXd pose(pose_dim(s.joint_count()));
+  pose.head<3>() << 40, 93, -25;
+  for (int i = 3; i < pose.size(); ++i) pose[i] = angle(rng);
+  pose.segment<3>(3).setZero();  // the fixed origin does not turn
+  return pose;
+}
+
+TEST(Retarget, AnotherRigsNamesUnitsAndUpAxisGiveTheSameWorldPositions) {
+  const Skeleton source = bandai_like(), target = exported(false);
+  const JointMap map = match_joints(source, target);
+  EXPECT_EQ(map.unmapped(target), std::vector<std::string>{"Armature"}) << map.describe(source, target);
+  const Retargeter r(source, target, map);
+  EXPECT_NEAR(r.path_scale(), 0.01, 1e-12);  // cm -> m, same body
+  const Eigen::Matrix3d c = up_axis_change(1, 2);
+  for (std::uint32_t seed = 1; seed <= 5; ++seed) {
+    const Eigen::VectorXd pose = random_pose(source, seed);
+    const JointPositions expected = (forward_kinematics(source, pose) / 100.0) * c.transpose();
+    EXPECT_EIGEN_NEAR(forward_kinematics(target, r.apply_pose(pose)), expected, 1e-9);
+  }
+}
+
+TEST(Retarget, ATPoseRigDrivesAnAPoseModelAndTheWayBackIsExact) {
+  const Skeleton source = bandai_like(), target = exported(true);
+  const Retargeter there(source, target, match_joints(source, target));
+  // At rest the source's upper arm is level: the A-pose target's is turned level too.
+  Eigen::VectorXd rest = Eigen::VectorXd::Zero(pose_dim(source.joint_count()));
+  rest.head<3>() = source.offsets[1];
+  const JointPositions p = forward_kinematics(target, there.apply_pose(rest));
+  const Eigen::Vector3d upper_arm = (p.row(5) - p.row(4)).transpose();
+  EXPECT_NEAR(upper_arm.normalized().dot(Eigen::Vector3d::UnitX()), 1.0, 1e-9) << upper_arm.transpose();
+  // Back: the inverse map, the inverse alignment.
+  const Retargeter back(target, source, there.inverse_map());
+  for (std::uint32_t seed = 1; seed <= 5; ++seed) {
+    const Eigen::VectorXd pose = random_pose(source, seed);
+    const Eigen::VectorXd again = back.apply_pose(there.apply_pose(pose));
+    EXPECT_EIGEN_NEAR(forward_kinematics(source, again), forward_kinematics(source, pose), 1e-9);
+  }
+}
+
+TEST(Retarget, ASkeletonThatCannotPlaceTheBodyIsRefusedNamingTheMissingJoints) {
+  Skeleton arm;
+  arm.joint_names = {"Shoulder", "Elbow", "Wrist"};
+  arm.parents = {-1, 0, 1};
+  arm.offsets = {{0, 0, 0}, {30, 0, 0}, {25, 0, 0}};
+  arm.end_sites.assign(3, std::nullopt);
+  arm.rotation_orders.assign(3, EulerOrder::kZXY);
+  const Skeleton target = bandai_like();
+  try {
+    Retargeter(arm, target, match_joints(arm, target));
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'Hips' has no source"), std::string::npos) << what;
+    EXPECT_NE(what.find("UpperLeg_L"), std::string::npos) << what;
+  }
+  EXPECT_THROW(match_joints(arm, target, {{"Hips", "Pelvis"}}), InputError);  // no such source joint
+}
+
+}  // namespace
+}  // namespace stylecast::kinematics
