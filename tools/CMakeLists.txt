@@ -14,7 +14,7 @@ add_executable(stylecast ${front_sources})
 target_link_libraries(stylecast PRIVATE stylecast_cli stylecast_view stylecast_bag stylecast_render stylecast_launch stylecast_eval stylecast_transport
                                         stylecast_data stylecast_motion CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_executable(stylecast-ml ${ml_sources})
-target_link_libraries(stylecast-ml PRIVATE stylecast_cli stylecast_train stylecast_model stylecast_eval stylecast_render stylecast_data
+target_link_libraries(stylecast-ml PRIVATE stylecast_cli yaml-cpp stylecast_train stylecast_model stylecast_eval stylecast_render stylecast_data
                                            stylecast_motion CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_dependencies(stylecast stylecast-ml)
 # stylecast launch: where ${data} looks (the same root the tests use, then data/ from scripts/fetch-data).

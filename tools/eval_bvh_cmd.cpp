@@ -5,9 +5,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <yaml-cpp/yaml.h>
 
 #include "commands.hpp"
 #include "stylecast/common/atomic_file.hpp"
@@ -16,6 +20,7 @@
 #include "stylecast/data/motion_file.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/take_eval.hpp"
+#include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/render/stick_figure.hpp"
 
@@ -32,6 +37,9 @@ struct EvalBvhOptions {
   std::vector<double> horizons_ms = eval::TakeEvalOptions{}.horizons_ms;
   std::string json_path, plot_path;
   std::string split;  // "test" or "train": that part of a take directory's split (data/takes.hpp)
+  std::string joint_map;      // YAML: model joint -> take joint
+  std::string up = "y";       // the takes' up axis (BVH files do not say)
+  std::string units = "cm";   // the takes' length unit (BVH files do not say)
   double test_fraction = data::TakeSplitOptions{}.test_fraction;
   bool quiet = false;
 };
@@ -75,6 +83,20 @@ std::vector<fs::path> bvh_files(const std::vector<std::string>& inputs, const st
   return files;
 }
 
+/// A joint map file: YAML, model joint name -> the takes' joint name ("" or null: none).
+std::map<std::string, std::string> read_joint_map(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, std::string("not a YAML joint map: ") + e.what());
+  }
+  if (!root.IsMap()) throw InputError(path, "a joint map is a mapping: model joint: take joint");
+  std::map<std::string, std::string> map;
+  for (const auto& kv : root) map[kv.first.as<std::string>()] = kv.second.IsNull() ? "" : kv.second.as<std::string>();
+  return map;
+}
+
 void run_eval_bvh(const EvalBvhOptions& opt) {
   const model::MotionModel model = model::MotionModel::load(opt.model_dir);
   const model::ModelInfo& info = model.info();
@@ -93,14 +115,19 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
     if (options.windows <= 0) throw InputError("--windows", "a positive count or 'all', not '" + opt.windows + "'");
   }
 
+  // Every take on one skeleton (the first's), scored on it; the model sees them retargeted.
   std::vector<kinematics::PoseSequence> takes;
+  std::optional<kinematics::Skeleton> skeleton;
+  fs::path first;
   for (const fs::path& file : bvh_files(opt.inputs, opt.split, opt.test_fraction)) {
     data::MotionFile motion = data::read_motion(file, {});
-    try {
-      model.check_skeleton(motion.clip.skeleton, file.string());
-    } catch (const InputError& e) {
-      throw InputError(file.string(), std::string(e.what()) +
-                                          " (takes on other skeletons need retargeting, not yet done: issue 17)");
+    motion.clip.skeleton.up_axis = opt.up == "z" ? 2 : 1;
+    motion.clip.skeleton.length_unit = opt.units;
+    if (!skeleton) {
+      skeleton = motion.clip.skeleton;
+      first = file;
+    } else if (!kinematics::same_body(motion.clip.skeleton, *skeleton)) {
+      throw InputError(file.string(), "not on the skeleton of " + first.string() + ": score takes of one skeleton at a time");
     }
     if (std::abs(motion.clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
       throw InputError(file.string(), "frame time " + std::to_string(motion.clip.frame_time_s) + " s differs from the model's " +
@@ -109,11 +136,29 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
   }
   if (!opt.quiet) std::cerr << "eval bvh: " << takes.size() << " takes, model " << opt.model_dir << std::endl;
 
+  eval::Predictor predict = [&model](const kinematics::PoseSequence& history, int frames) {
+    return model.predict(history, frames);
+  };
+  std::optional<kinematics::Retargeter> to_model, back;
+  if (!kinematics::same_body(*skeleton, info.skeleton)) {
+    const kinematics::JointMap map =
+        kinematics::match_joints(*skeleton, info.skeleton, opt.joint_map.empty() ? std::map<std::string, std::string>{}
+                                                                                 : read_joint_map(opt.joint_map));
+    try {
+      to_model.emplace(*skeleton, info.skeleton, map);
+    } catch (const InputError& e) {
+      throw InputError(first.string(), e.what());
+    }
+    back.emplace(info.skeleton, *skeleton, to_model->inverse_map());
+    if (!opt.quiet) std::cerr << "eval bvh: retargeted onto the model's skeleton: " << map.describe(*skeleton, info.skeleton) << std::endl;
+    predict = [&model, &to_model, &back](const kinematics::PoseSequence& history, int frames) {
+      return back->apply_poses(model.predict(to_model->apply_poses(history), frames));
+    };
+  }
   std::vector<eval::NamedPredictor> methods = {
-      {"model " + fs::path(opt.model_dir).lexically_normal().filename().string(),
-       [&model](const kinematics::PoseSequence& history, int frames) { return model.predict(history, frames); }},
+      {"model " + fs::path(opt.model_dir).lexically_normal().filename().string(), predict},
       {"zero-velocity", eval::zero_velocity_predictor()}};
-  const eval::TakeEvalTable table = eval::evaluate_takes(takes, info.skeleton, info.frame_time_s, methods, options);
+  const eval::TakeEvalTable table = eval::evaluate_takes(takes, *skeleton, info.frame_time_s, methods, options);
   std::cout << table.windows << " windows from " << table.takes << " takes (" << table.skipped << " too short), "
             << options.history << " frames of history, " << (options.windows == 0 ? "every start 5 frames apart" : "seed " + std::to_string(opt.seed))
             << "\n\n"
@@ -159,13 +204,22 @@ void add_eval_bvh_command(CLI::App& app) {
       ->check(CLI::IsMember({"test", "train"}));
   cmd->add_option("--test-fraction", opt->test_fraction, "The split's test fraction (the shipped models': 0.2)")
       ->capture_default_str();
+  cmd->add_option("--joint-map", opt->joint_map,
+                  "YAML: model joint: take joint, overriding or completing the map matched by name")
+      ->type_name("FILE.yaml");
+  cmd->add_option("--up", opt->up, "The takes' up axis (BVH files do not say)")->capture_default_str()->check(CLI::IsMember({"y", "z"}));
+  cmd->add_option("--units", opt->units, "The takes' length unit (BVH files do not say)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mm", "cm", "m", "in"}));
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress line on stderr");
   cmd->footer(
       "Each window: the model's history (its model.json) as context, then its predictions against the take's\n"
       "frames. MPJPE: mean over the joints that move with the person of the distance between predicted and\n"
       "true positions (mm, forward kinematics); root-relative: the same after subtracting the translation joint's\n"
       "position; Euler error: per joint (not the global orientation) the Euler angles in its own channel order,\n"
-      "L2 norm over joints (rad), the H3.6M metric's form. Takes must be on the model's skeleton and frame rate.\n"
+      "L2 norm over joints (rad), the H3.6M metric's form. Takes on another skeleton are retargeted onto the\n"
+      "model's (joints matched by name across the common conventions, kinematics/retarget.hpp; the map is printed)\n"
+      "and its predictions back onto theirs, where they are scored. Takes must be at the model's frame rate.\n"
       "Exit codes: 0 done, 1 a file that cannot be read or does not fit the model, 2 bad command line");
   cmd->callback([opt] { run_eval_bvh(*opt); });
 }

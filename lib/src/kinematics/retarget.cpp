@@ -149,6 +149,15 @@ std::vector<std::string> JointMap::unmapped(const Skeleton& target) const {
   return out;
 }
 
+bool same_body(const Skeleton& a, const Skeleton& b) {
+  if (a.joint_names != b.joint_names || a.parents != b.parents || a.translation_joint != b.translation_joint ||
+      a.up_axis != b.up_axis || a.length_unit != b.length_unit)
+    return false;
+  for (int j = 0; j < a.joint_count(); ++j)
+    if (j != a.translation_joint && (a.offsets[j] - b.offsets[j]).norm() > 1e-4 * (1.0 + a.offsets[j].norm())) return false;
+  return true;
+}
+
 Eigen::Matrix3d up_axis_change(int from_up, int to_up) {
   Eigen::Matrix3d x90;  // Y up -> Z up: (x, y, z) -> (x, -z, y)
   x90 << 1, 0, 0, 0, 0, -1, 0, 1, 0;
@@ -160,18 +169,26 @@ Eigen::Matrix3d up_axis_change(int from_up, int to_up) {
 
 namespace {
 
-// World positions at rest: no rotation, the translation joint at its offset.
+// World positions at rest: no rotation, the translation joint at its parent's origin (its
+// offset is where a take starts, not a bone).
 JointPositions rest_positions(const Skeleton& s) {
-  Eigen::VectorXd pose = Eigen::VectorXd::Zero(pose_dim(s.joint_count()));
-  pose.head<3>() = s.offsets[s.translation_joint];
-  return forward_kinematics(s, pose);
+  return forward_kinematics(s, Eigen::VectorXd::Zero(pose_dim(s.joint_count())));
 }
 
-// Height of the translation joint above the lowest joint at rest, along the up axis.
+bool below(const Skeleton& s, int j, int ancestor) {
+  while (j > ancestor) j = s.parents[j];
+  return j == ancestor;
+}
+
+// Height of the translation joint above the lowest joint that moves with it, at rest, along
+// the up axis: the leg's length, whatever the take's start.
 double rest_hip_height(const Skeleton& s) {
   const JointPositions p = rest_positions(s);
   const int up = s.up_axis == 2 ? 2 : 1;
-  return p(s.translation_joint, up) - p.col(up).minCoeff();
+  double lowest = p(s.translation_joint, up);
+  for (int j = 0; j < s.joint_count(); ++j)
+    if (below(s, j, s.translation_joint)) lowest = std::min(lowest, p(j, up));
+  return p(s.translation_joint, up) - lowest;
 }
 
 }  // namespace
@@ -203,12 +220,11 @@ Retargeter::Retargeter(const Skeleton& source, const Skeleton& target, JointMap 
   // nearest mapped descendant) onto the source's rest bone between the same two joints.
   const JointPositions pt = rest_positions(target_), ps = rest_positions(source_);
   rest_.assign(target_.joint_count(), Eigen::Matrix3d::Identity());
+  // The fixed joints above the translation joint, and its own offset, are no bones: left alone.
   for (int t = 0; t < target_.joint_count(); ++t) {
-    if (map_.source_of[t] < 0) continue;
+    if (map_.source_of[t] < 0 || !below(target_, t, target_.translation_joint)) continue;
     for (int c = t + 1; c < target_.joint_count(); ++c) {
-      int a = c;  // is c below t?
-      while (a > t) a = target_.parents[a];
-      if (a != t || map_.source_of[c] < 0) continue;
+      if (!below(target_, c, t) || map_.source_of[c] < 0) continue;
       const Eigen::Vector3d dt = (pt.row(c) - pt.row(t)).transpose();
       const Eigen::Vector3d ds = up_ * (ps.row(map_.source_of[c]) - ps.row(map_.source_of[t])).transpose();
       if (dt.norm() > 1e-9 && ds.norm() > 1e-9)

@@ -4,11 +4,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "stylecast/bvh/bvh.hpp"
 #include "stylecast_cli.hpp"
 #include "test_support.hpp"
 
@@ -47,6 +49,69 @@ TEST(EvalBvhCli, TheModelBeatsZeroVelocityOnTakesAndTheJsonNamesMpjpeByHorizon) 
   EXPECT_EQ(j["methods"][0]["frames_ahead"]["1000"], 30);  // 30 fps
 }
 
+// A take as another rig would export it: Mixamo's joint names, Z up, metres (by the algebra of
+// a change of frame, not by the retargeting code: offsets and translations turned by C and
+// scaled, every local rotation conjugated, C R C^T, i.e. its exponential map turned by C).
+void write_as_another_rig(const fs::path& in, const fs::path& out) {
+  const bvh::Motion motion = bvh::read_file(in);
+  kinematics::PoseClip clip = bvh::to_pose_clip(motion);
+  const std::map<std::string, std::string> names = {
+      {"joint_Root", "Reference"},           {"Hips", "mixamorig:Hips"},
+      {"Spine", "mixamorig:Spine"},          {"Chest", "mixamorig:Spine1"},
+      {"Neck", "mixamorig:Neck"},            {"Head", "mixamorig:Head"},
+      {"Shoulder_L", "mixamorig:LeftShoulder"}, {"UpperArm_L", "mixamorig:LeftArm"},
+      {"LowerArm_L", "mixamorig:LeftForeArm"},  {"Hand_L", "mixamorig:LeftHand"},
+      {"Shoulder_R", "mixamorig:RightShoulder"}, {"UpperArm_R", "mixamorig:RightArm"},
+      {"LowerArm_R", "mixamorig:RightForeArm"},  {"Hand_R", "mixamorig:RightHand"},
+      {"UpperLeg_L", "mixamorig:LeftUpLeg"},   {"LowerLeg_L", "mixamorig:LeftLeg"},
+      {"Foot_L", "mixamorig:LeftFoot"},        {"Toes_L", "mixamorig:LeftToeBase"},
+      {"UpperLeg_R", "mixamorig:RightUpLeg"},  {"LowerLeg_R", "mixamorig:RightLeg"},
+      {"Foot_R", "mixamorig:RightFoot"},       {"Toes_R", "mixamorig:RightToeBase"}};
+  Eigen::Matrix3d c;
+  c << 1, 0, 0, 0, 0, -1, 0, 1, 0;  // Y up -> Z up
+  kinematics::Skeleton& s = clip.skeleton;
+  for (auto& n : s.joint_names) n = names.at(n);
+  for (auto& o : s.offsets) o = c * o / 100.0;
+  for (auto& e : s.end_sites)
+    if (e) *e = c * *e / 100.0;
+  for (Eigen::Index f = 0; f < clip.poses.rows(); ++f) {
+    clip.poses.row(f).head<3>() = (c * clip.poses.row(f).head<3>().transpose() / 100.0).transpose();
+    for (int j = 0; j < s.joint_count(); ++j)
+      clip.poses.row(f).segment<3>(3 + 3 * j) = (c * clip.poses.row(f).segment<3>(3 + 3 * j).transpose()).transpose();
+  }
+  bvh::write_file(out, bvh::from_pose_clip(clip, bvh::default_channel_layout(s)));
+}
+
+TEST(EvalBvhCli, ATakeFromAnotherRigIsRetargetedAndScoresAsTheOriginal) {
+  STYLECAST_REQUIRE_DATA("bandai2");
+  const fs::path take = test::data_dir() / "bandai2" / "dataset-2_walk_normal_001.bvh";
+  const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
+  const std::string tag = std::to_string(::getpid());
+  const fs::path copy = fs::temp_directory_path() / ("stylecast_eval_bvh_mixamo_" + tag + ".bvh");
+  write_as_another_rig(take, copy);
+  const fs::path json_a = fs::temp_directory_path() / ("stylecast_eval_bvh_a_" + tag + ".json");
+  const fs::path json_b = fs::temp_directory_path() / ("stylecast_eval_bvh_b_" + tag + ".json");
+  const std::string common = " --model '" + model.string() + "' --windows 16";
+  const auto a = test::run_stylecast("eval bvh '" + take.string() + "'" + common + " -q --json '" + json_a.string() + "'");
+  const auto b = test::run_stylecast("eval bvh '" + copy.string() + "'" + common + " --up z --units m --json '" +
+                                     json_b.string() + "'");
+  fs::remove(copy);
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_NE(b.output.find("Hips <- mixamorig:Hips"), std::string::npos) << b.output;  // the map, printed
+  EXPECT_NE(b.output.find("UpperLeg_L <- mixamorig:LeftUpLeg"), std::string::npos) << b.output;
+  const nlohmann::json ja = nlohmann::json::parse(read_file(json_a)), jb = nlohmann::json::parse(read_file(json_b));
+  fs::remove(json_a);
+  fs::remove(json_b);
+  // The same motion and body: the same errors in mm, for the model and for zero-velocity.
+  for (int m = 0; m < 2; ++m)
+    for (const char* ms : {"100", "200", "500", "1000"})
+      for (const char* metric : {"mpjpe_mm", "root_relative_mpjpe_mm"}) {
+        const double x = ja["methods"][m][metric][ms], y = jb["methods"][m][metric][ms];
+        EXPECT_NEAR(y, x, 1e-3 * x + 1e-6) << m << " " << metric << " " << ms;
+      }
+}
+
 TEST(EvalBvhCli, ATakeOnAnotherSkeletonIsRefusedWithItsPath) {
   const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
   const fs::path file = fs::temp_directory_path() / ("stylecast_eval_bvh_other_" + std::to_string(::getpid()) + ".bvh");
@@ -60,7 +125,8 @@ TEST(EvalBvhCli, ATakeOnAnotherSkeletonIsRefusedWithItsPath) {
   fs::remove(file);
   EXPECT_EQ(run.exit_code, 1) << run.output;
   EXPECT_NE(run.output.find(file.string()), std::string::npos) << run.output;
-  EXPECT_NE(run.output.find("retargeting"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("cannot drive"), std::string::npos) << run.output;  // a root and nothing else
+  EXPECT_NE(run.output.find("UpperLeg_L"), std::string::npos) << run.output;     // names what is missing
 }
 
 }  // namespace

@@ -13,7 +13,8 @@
 // the rotation that turns the target's rest bone onto the source's rest bone (toward the first
 // mapped child), so a T-pose rig drives an A-pose model. Unmapped target joints keep a fill
 // rotation (the model's mean, or rest). The translation joint's path is scaled by the ratio of
-// the two skeletons' rest hip heights (units included), so feet stay where they were.
+// the two skeletons' leg lengths (rest height of the translation joint above the lowest joint
+// below it, units included), so the feet keep their steps.
 #include <map>
 #include <optional>
 #include <string>
@@ -79,6 +80,10 @@ class Retargeter {
   std::vector<Eigen::Matrix3d> rest_;    // per target joint: its rest-bone alignment
   double path_scale_ = 1.0;
 };
+
+/// The same joints, parents and bones, unit and up axis: no retargeting needed. The translation
+/// joint's offset (where a take starts, different in every BVH file) is left out.
+bool same_body(const Skeleton& a, const Skeleton& b);
 
 /// The rotation that takes a skeleton's world frame with `from_up` up to one with `to_up` up
 /// (1: Y, 2: Z): identity, or +-90 degrees about X.
