@@ -98,6 +98,13 @@ add_test(NAME blender_bvh_import
                  ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${STYLECAST_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender)
 set_tests_properties(blender_bvh_import PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 600)
 
+# Outside judge of retargeting: Blender re-exports a take as another rig; eval bvh scores it as
+# the original.
+add_test(NAME blender_rig_retarget
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/blender_rig_check.sh
+                 ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${STYLECAST_DATA_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender_rig)
+set_tests_properties(blender_rig_retarget PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 600)
+
 # stylecast-node: multi-process tests with build/bin/stylecast-sim feeding the node.
 if(TARGET stylecast-node AND TARGET stylecast-sim)
   stylecast_integration_test(test_node_integration node/node_integration_test.cpp TIMEOUT 120
