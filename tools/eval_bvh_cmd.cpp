@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -119,6 +120,7 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
   std::vector<kinematics::PoseSequence> takes;
   std::optional<kinematics::Skeleton> skeleton;
   fs::path first;
+  bool resampled = false;
   for (const fs::path& file : bvh_files(opt.inputs, opt.split, opt.test_fraction)) {
     data::MotionFile motion = data::read_motion(file, {});
     motion.clip.skeleton.up_axis = opt.up == "z" ? 2 : 1;
@@ -129,9 +131,14 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
     } else if (!kinematics::same_body(motion.clip.skeleton, *skeleton)) {
       throw InputError(file.string(), "not on the skeleton of " + first.string() + ": score takes of one skeleton at a time");
     }
-    if (std::abs(motion.clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
-      throw InputError(file.string(), "frame time " + std::to_string(motion.clip.frame_time_s) + " s differs from the model's " +
-                                          std::to_string(info.frame_time_s) + " s (resample the file first)");
+    // Another frame rate: resampled to the model's (slerp), and scored there.
+    if (std::abs(motion.clip.frame_time_s - info.frame_time_s) > 1e-4 * info.frame_time_s) {
+      if (!resampled && !opt.quiet)
+        std::cerr << "eval bvh: " << file.string() << ": " << std::setprecision(4) << 1.0 / motion.clip.frame_time_s
+                  << " fps resampled to the model's " << 1.0 / info.frame_time_s << " fps" << std::setprecision(6) << std::endl;
+      resampled = true;
+      motion.clip.poses = kinematics::resample(motion.clip.poses, motion.clip.frame_time_s, info.frame_time_s);
+    }
     takes.push_back(std::move(motion.clip.poses));
   }
   if (!opt.quiet) std::cerr << "eval bvh: " << takes.size() << " takes, model " << opt.model_dir << std::endl;
@@ -219,7 +226,8 @@ void add_eval_bvh_command(CLI::App& app) {
       "position; Euler error: per joint (not the global orientation) the Euler angles in its own channel order,\n"
       "L2 norm over joints (rad), the H3.6M metric's form. Takes on another skeleton are retargeted onto the\n"
       "model's (joints matched by name across the common conventions, kinematics/retarget.hpp; the map is printed)\n"
-      "and its predictions back onto theirs, where they are scored. Takes must be at the model's frame rate.\n"
+      "and its predictions back onto theirs, where they are scored. Takes at another frame rate are resampled to\n"
+      "the model's (slerp) and scored at it.\n"
       "Exit codes: 0 done, 1 a file that cannot be read or does not fit the model, 2 bad command line");
   cmd->callback([opt] { run_eval_bvh(*opt); });
 }

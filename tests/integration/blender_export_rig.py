@@ -3,7 +3,9 @@ the BVH in metres (scale 0.01) into Blender's Z-up world, the bones are renamed 
 own rig convention (thigh.L, shin.L, upper_arm.L, ...), and Blender's BVH exporter writes the
 file (Z up, metres, its own offsets and channel orders).
 
-Run: blender -b --factory-startup --python blender_export_rig.py -- IN.bvh OUT.bvh
+Run: blender -b --factory-startup --python blender_export_rig.py -- IN.bvh OUT.bvh [FPS]
+With FPS (60), the scene runs at that rate, the take's keys are spread over it (the importer's
+fps scaling) and the exporter writes every scene frame, Blender's interpolation in between.
 """
 import builtins
 import sys
@@ -33,8 +35,12 @@ NAMES = {
 def main():
     argv = sys.argv[sys.argv.index("--") + 1:]
     src, dst = argv[0], argv[1]
-    bpy.ops.import_anim.bvh(filepath=src, global_scale=0.01, rotate_mode="NATIVE", update_scene_fps=True,
-                            update_scene_duration=True, use_fps_scale=False, frame_start=1)
+    fps = int(argv[2]) if len(argv) > 2 else 0
+    if fps:
+        bpy.context.scene.render.fps = fps
+        bpy.context.scene.render.fps_base = 1.0
+    bpy.ops.import_anim.bvh(filepath=src, global_scale=0.01, rotate_mode="NATIVE", update_scene_fps=not fps,
+                            update_scene_duration=True, use_fps_scale=bool(fps), frame_start=1)
     arm = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
     for bone in arm.data.bones:
         bone.name = NAMES.get(bone.name, bone.name)

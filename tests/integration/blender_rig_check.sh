@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Outside judge of retargeting: Blender 3.4 (Debian) re-exports a Bandai-Namco take as another
 # rig (its own BVH exporter: Blender's rig names thigh.L/shin.L/..., Z up, metres, all joints
-# with position channels), and `stylecast eval bvh` on that file, retargeted onto the model's
-# skeleton, scores within 15 % of the original file at every horizon (issue 17; measured: equal).
+# with position channels, 60 fps), and `stylecast eval bvh` on that file, retargeted onto the
+# model's skeleton and resampled to its 30 fps, scores within 15 % of the original file at every
+# horizon (issue 17; measured: equal).
 # Without the joint map for the two names Blender's convention shares with others (its hips
 # bone is "spine"), the file is refused naming what is missing.
 # Usage: blender_rig_check.sh BIN_DIR DATA_DIR SOURCE_DIR WORK_DIR. Exit 77 (skip) without Blender or data.
@@ -14,7 +15,7 @@ take="$data/bandai2/dataset-2_walk_normal_001.bvh"
 mkdir -p "$work"
 model="$src/models/bandai-locomotion"
 rig="$work/blender_rig.bvh"
-timeout 300 blender -b --factory-startup --python "$src/tests/integration/blender_export_rig.py" -- "$take" "$rig" \
+timeout 300 blender -b --factory-startup --python "$src/tests/integration/blender_export_rig.py" -- "$take" "$rig" 60 \
   >"$work/blender_rig.log" 2>&1 || { tail -20 "$work/blender_rig.log"; echo "FAIL: Blender's export"; exit 1; }
 grep '^blender:' "$work/blender_rig.log"
 
@@ -23,6 +24,7 @@ printf 'Hips: spine\nSpine: spine.001\njoint_Root: root\n' >"$work/blender_rig_m
 "$bin/stylecast" eval bvh "$rig" --model "$model" --windows all --up z --units m \
   --joint-map "$work/blender_rig_map.yaml" --json "$work/rig.json" >"$work/rig.out" 2>&1 || { cat "$work/rig.out"; exit 1; }
 grep -q "UpperLeg_L <- thigh.L" "$work/rig.out" || { cat "$work/rig.out"; echo "FAIL: no joint map printed"; exit 1; }
+grep -q "60 fps resampled to the model's 30 fps" "$work/rig.out" || { cat "$work/rig.out"; echo "FAIL: not resampled"; exit 1; }
 set +e
 "$bin/stylecast" eval bvh "$rig" --model "$model" --up z --units m >"$work/refused.out" 2>&1
 code=$?

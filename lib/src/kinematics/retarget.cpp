@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 #include <cctype>
 #include <utility>
 
@@ -146,6 +147,28 @@ std::vector<std::string> JointMap::unmapped(const Skeleton& target) const {
   std::vector<std::string> out;
   for (int t = 0; t < target.joint_count(); ++t)
     if (source_of[t] < 0) out.push_back(target.joint_names[t]);
+  return out;
+}
+
+PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, double to_frame_time_s) {
+  if (!(from_frame_time_s > 0) || !(to_frame_time_s > 0)) throw std::invalid_argument("resample: frame times must be positive");
+  if (poses.rows() == 0) return poses;
+  const double span = (poses.rows() - 1) * from_frame_time_s;
+  const auto n = static_cast<Eigen::Index>(std::floor(span / to_frame_time_s + 1e-9)) + 1;
+  const Eigen::Index joints = (poses.cols() - 3) / 3;
+  PoseSequence out(n, poses.cols());
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double u = k * to_frame_time_s / from_frame_time_s;
+    const auto i = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(u + 1e-9)), poses.rows() - 1);
+    const Eigen::Index j = std::min<Eigen::Index>(i + 1, poses.rows() - 1);
+    const double a = std::clamp(u - i, 0.0, 1.0);
+    out.row(k).head<3>() = (1 - a) * poses.row(i).head<3>() + a * poses.row(j).head<3>();
+    for (Eigen::Index r = 0; r < joints; ++r) {
+      const Eigen::Quaterniond qi = expmap_to_quaternion(poses.row(i).segment<3>(3 + 3 * r).transpose());
+      const Eigen::Quaterniond qj = expmap_to_quaternion(poses.row(j).segment<3>(3 + 3 * r).transpose());
+      out.row(k).segment<3>(3 + 3 * r) = quaternion_to_expmap(qi.slerp(a, qj)).transpose();  // Eigen's slerp: the short way
+    }
+  }
   return out;
 }
 

@@ -131,5 +131,27 @@ TEST(Retarget, ASkeletonThatCannotPlaceTheBodyIsRefusedNamingTheMissingJoints) {
   EXPECT_THROW(match_joints(arm, target, {{"Hips", "Pelvis"}}), InputError);  // no such source joint
 }
 
+TEST(Resample, SixtyFramesASecondBecomeThirtyAndBackAlongTheSameMotion) {
+  // A turn about Z at 1 rad/s and a walk at 1 m/s, sampled at 60 fps for 1 s (61 frames).
+  PoseSequence at60(61, pose_dim(1));
+  for (int f = 0; f < 61; ++f) {
+    const double t = f / 60.0;
+    at60.row(f) << t, 0, 0, 0, 0, t;
+  }
+  const PoseSequence at30 = resample(at60, 1 / 60.0, 1 / 30.0);
+  ASSERT_EQ(at30.rows(), 31);
+  for (int k = 0; k < 31; ++k) {
+    EXPECT_NEAR(at30(k, 0), k / 30.0, 1e-12);
+    EXPECT_NEAR(at30(k, 5), k / 30.0, 1e-12);
+  }
+  // Up again: the frames in between are interpolated on the same turn (slerp is exact on it).
+  const PoseSequence again = resample(at30, 1 / 30.0, 1 / 60.0);
+  ASSERT_EQ(again.rows(), 61);
+  EXPECT_EIGEN_NEAR(again, at60, 1e-9);
+  // 50 -> 30 fps (H3.6M's rate to the locomotion model's): 1 s of 51 frames gives 31.
+  EXPECT_EQ(resample(PoseSequence::Zero(51, pose_dim(2)), 1 / 50.0, 1 / 30.0).rows(), 31);
+  EXPECT_THROW(resample(at60, 0.0, 1 / 30.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace stylecast::kinematics

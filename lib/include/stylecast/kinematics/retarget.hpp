@@ -81,6 +81,12 @@ class Retargeter {
   double path_scale_ = 1.0;
 };
 
+/// Poses at one frame time resampled to another (any ratio, up or down): frame k of the result
+/// is at k * to_frame_time_s; the translation interpolated linearly, every rotation by slerp
+/// (shortest path) between the two frames around it. The last frame is the last one inside the
+/// source's span. @throws std::invalid_argument for a frame time that is not positive.
+PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, double to_frame_time_s);
+
 /// The same joints, parents and bones, unit and up axis: no retargeting needed. The translation
 /// joint's offset (where a take starts, different in every BVH file) is left out.
 bool same_body(const Skeleton& a, const Skeleton& b);
