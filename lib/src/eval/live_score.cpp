@@ -22,8 +22,11 @@ double mean_joint_distance(const kinematics::JointPositions& a, const kinematics
 }
 
 int frames_ahead(double horizon_ms, double frame_time_s) {
-  const double frames = horizon_ms / (1000.0 * frame_time_s);
-  return std::max(1, static_cast<int>(std::floor(frames + 0.5 - 1e-6)));
+  const double frames = std::floor(horizon_ms / (1000.0 * frame_time_s) + 0.5 - 1e-6);
+  // A frame time from the wire can be anything positive (1e-300 s): beyond any window, not UB.
+  constexpr double kMostFrames = 1 << 30;
+  if (!(frames < kMostFrames)) return static_cast<int>(kMostFrames);
+  return std::max(1, static_cast<int>(frames));
 }
 
 LiveScorer::LiveScorer(LiveScoreOptions options) : options_(std::move(options)) {

@@ -49,6 +49,7 @@ TEST(LiveScoreHelpers, UnitsAndHorizons) {
   EXPECT_EQ(frames_ahead(200, 1.0 / 25), 5);
   EXPECT_EQ(frames_ahead(333, 1.0 / 25), 8);
   EXPECT_EQ(frames_ahead(1, 1.0 / 25), 1);
+  EXPECT_EQ(frames_ahead(100, 1e-300), 1 << 30);  // a frame time off the wire: bounded (found by fuzz_codec)
   JointPositions a(2, 3), b(2, 3);
   a << 0, 0, 0, 0, 0, 0;
   b << 3, 4, 0, 0, 0, 1;

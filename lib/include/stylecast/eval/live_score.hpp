@@ -34,7 +34,8 @@ double millimetres_per_unit(std::string_view length_unit);
 /// @pre same shape, at least one joint (std::invalid_argument otherwise).
 double mean_joint_distance(const kinematics::JointPositions& a, const kinematics::JointPositions& b);
 
-/// Frames ahead scored for a horizon of `horizon_ms` at `frame_time_s` (see the file comment); >= 1.
+/// Frames ahead scored for a horizon of `horizon_ms` at `frame_time_s` (see the file comment);
+/// >= 1, at most 2^30 (a frame time too short for any window).
 int frames_ahead(double horizon_ms, double frame_time_s);
 
 struct LiveScoreOptions {
