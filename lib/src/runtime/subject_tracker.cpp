@@ -207,14 +207,22 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     return;
   }
   std::string problem;
+  std::shared_ptr<const kinematics::Retargeter> to_model, to_subject;
   try {
     predictor_.check_skeleton(*skeleton, source);
-    const double ft = msg.frame_time_s, mft = predictor_.frame_time_s();
-    if (std::abs(ft - mft) > 0.02 * mft)
-      problem = source + ": frame time " + std::to_string(ft) + " s, the model runs at " + std::to_string(mft) + " s";
   } catch (const InputError& e) {
-    problem = e.what();
+    // Not the model's skeleton: one the model's can be driven from?
+    try {
+      const kinematics::JointMap map = kinematics::match_joints(*skeleton, predictor_.skeleton());
+      to_model = std::make_shared<const kinematics::Retargeter>(*skeleton, predictor_.skeleton(), map);
+      to_subject = std::make_shared<const kinematics::Retargeter>(predictor_.skeleton(), *skeleton, to_model->inverse_map());
+    } catch (const std::exception& r) {
+      problem = std::string(e.what()) + "; and it cannot be retargeted: " + r.what();
+    }
   }
+  const double ft = msg.frame_time_s, mft = predictor_.frame_time_s();
+  if (problem.empty() && std::abs(ft - mft) > 0.02 * mft)
+    problem = source + ": frame time " + std::to_string(ft) + " s, the model runs at " + std::to_string(mft) + " s";
   if (!problem.empty()) {
     s.rejected_skeleton_id = msg.stable_id;
     s.rejected_skeleton_key = key;
@@ -232,8 +240,13 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     s.joint_count = s.skeleton->joint_count();
     s.rejected_skeleton_id = 0;
     s.rejected_skeleton_key.clear();
+    s.to_model = to_model;
+    s.to_subject = to_subject;
     notice(s, "skeleton", "skeleton " + hex_id(s.skeleton_id) + " accepted (" + std::to_string(s.joint_count) +
                               " joints)");
+    if (to_model)
+      notice(s, "retargeted", source + ": retargeted onto the model's skeleton: " +
+                                  to_model->map().describe(*s.skeleton, predictor_.skeleton()));
   }
   if (!s.pending_poses.empty())
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
@@ -306,7 +319,7 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
                            std::to_string(last->frame_index) + ")");
       break;
     case FrameVerdict::kBridged: {
-      const Eigen::VectorXd from = s.recent.back();
+      const Eigen::VectorXd from = s.last_pose;
       for (std::uint64_t k = 1; k <= order.missing; ++k)
         accept_pose(s, interpolate_pose(from, *pose, static_cast<double>(k) / static_cast<double>(order.missing + 1)));
       ++s.gaps_bridged;
@@ -331,8 +344,10 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
 }
 
 void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
-  predictor_.observe(*s.policy, pose);
-  s.recent.push_back(pose);
+  s.last_pose = pose;
+  const Eigen::VectorXd model_pose = s.to_model ? s.to_model->apply_pose(pose) : pose;
+  predictor_.observe(*s.policy, model_pose);
+  s.recent.push_back(model_pose);
   while (s.recent.size() > keep_frames_) s.recent.pop_front();
   ++s.frames_since_style_encode;
   if (++s.frames_since_window >= stride_) {
@@ -380,8 +395,10 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
                                                         std::to_string(predictor_.demo_min()));
       return;
     }
+    // On the model's skeleton (the subject's own when it is the model's).
+    const PoseSequence demo = s.to_model ? s.to_model->apply_poses(*poses) : *poses;
     try {
-      next.b = predictor_.encode_behavior(*poses);
+      next.b = predictor_.encode_behavior(demo);
     } catch (const std::exception& e) {
       reject(s, RejectReason::kInconsistent, where + ": " + e.what());
       return;
@@ -393,7 +410,7 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
       for (const auto& [id, other] : subjects_) adapted += other.style.adapted != nullptr && id != s.id;
       const bool room = adapted < options_.max_adapted &&
                         (adapted + 1) * adapter_->adapted_bytes() <= options_.max_adapted_bytes;
-      if (room && adapter_->submit({s.id, s.style_request_key, *poses})) {
+      if (room && adapter_->submit({s.id, s.style_request_key, demo})) {
         // The subject keeps its style until the adapted one is ready (apply_adaptations).
         s.adapting = std::move(next);
         s.adapting_key = s.style_request_key;
@@ -522,7 +539,7 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
       ComputedWindow w;
       w.subject = s.id;
       w.skeleton = &*s.skeleton;
-      w.poses = std::move(poses);
+      w.poses = s.to_subject ? s.to_subject->apply_poses(poses) : std::move(poses);
       w.first_frame_index = *s.last_frame_index + 1;
       w.frame_time_s = predictor_.frame_time_s();
       w.capture_time = s.last_capture_time;

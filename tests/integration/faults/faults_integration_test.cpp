@@ -456,8 +456,8 @@ TEST(FaultsIntegration, AFloodOfSubjectIdsIsCappedCountedAndCostsBoundedMemory) 
   // never comes) and a skeleton that is not the model's, per id.
   const auto clip = bvh::to_pose_clip(bvh::read_file(take("walk_normal_001")));
   const auto layout = tr::PoseLayout::of(clip.skeleton);
-  kinematics::Skeleton other = clip.skeleton;
-  other.joint_names.back() += "_renamed";  // not the model's: rejected, never served
+  kinematics::Skeleton other = clip.skeleton;  // not the model's, nor one it can be retargeted from:
+  for (std::size_t j = 0; j < other.joint_names.size(); ++j) other.joint_names[j] = "j" + std::to_string(j);  // rejected, never served
   auto send = [&](const std::string& id) {
     msgs::PoseFrame p = tr::pose_to_msg(layout, clip.poses.row(0).transpose(), 1);
     p.mutable_header()->set_subject_id(id);

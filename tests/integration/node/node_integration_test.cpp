@@ -255,6 +255,67 @@ TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
       5s));
 }
 
+TEST(NodeIntegration, AStreamOnAnotherRigsSkeletonIsRetargetedAndItsWindowsComeBackOnIt) {
+  // The same take twice: as recorded, and as another rig would name its joints (Mixamo's
+  // names; the sim sends that skeleton). The node retargets the second onto the model's
+  // skeleton and its windows back onto the rig's: the same motion, the same windows.
+  if (!fs::exists(take("walk_normal_001"))) GTEST_SKIP() << "absent: " << take("walk_normal_001");
+  TempDir dir;
+  bvh::Motion rig = bvh::read_file(take("walk_normal_001"));
+  for (auto& name : rig.skeleton.joint_names)
+    if (name != "joint_Root") {
+      std::string n = name;
+      const bool left = n.size() > 2 && n.compare(n.size() - 2, 2, "_L") == 0, right = n.size() > 2 && n.compare(n.size() - 2, 2, "_R") == 0;
+      if (left || right) n = (left ? "Left" : "Right") + n.substr(0, n.size() - 2);
+      const std::map<std::string, std::string> mixamo = {
+          {"UpperLeg", "UpLeg"}, {"LowerLeg", "Leg"}, {"Toes", "ToeBase"}, {"UpperArm", "Arm"}, {"LowerArm", "ForeArm"}, {"Chest", "Spine1"}};
+      for (const auto& [from, to] : mixamo)
+        if (const auto at = n.find(from); at != std::string::npos) n.replace(at, from.size(), to);
+      name = "mixamorig:" + n;
+    }
+  const fs::path rig_file = dir.path() / "rig.bvh";
+  bvh::write_file(rig_file, rig);
+  // One simulator and node per stream, the subject named alike (its name staggers when the
+  // node re-encodes the history style): only the skeleton differs.
+  NodeRun original({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop"}, {"--stride", "2"});
+  NodeRun run({"--bvh", rig_file.string(), "--subject", "walker", "--loop"}, {"--stride", "2"});
+  std::map<std::uint64_t, const msgs::PredictedWindow*> walker, rigged;
+  ASSERT_TRUE(run.receive_until(
+      [&] {
+        original.receive_until([] { return false; }, 20ms);
+        walker.clear();
+        rigged.clear();
+        for (const auto& w : original.windows["walker"]) walker[w.first_frame_index()] = &w;
+        for (const auto& w : run.windows["walker"]) rigged[w.first_frame_index()] = &w;
+        int both = 0;
+        for (const auto& [f, w] : rigged) both += walker.count(f) > 0 && f > 150;  // both past their first style encodings
+        return both >= 10;
+      },
+      40s))
+      << run.node_log();
+  EXPECT_NE(run.node_log().find("retargeted onto the model's skeleton: joint_Root <- joint_Root, Hips <- mixamorig:Hips"),
+            std::string::npos)
+      << run.node_log();
+  const auto* status = run.subject_status("walker");
+  ASSERT_NE(status, nullptr);
+  EXPECT_EQ(reason_count(*status, msgs::REJECT_REASON_SKELETON_MISMATCH), 0u);
+  double worst = 0;
+  int compared = 0;
+  for (const auto& [f, w] : rigged) {
+    if (!walker.count(f) || f <= 150) continue;
+    const msgs::PredictedWindow& a = *walker.at(f);
+    ASSERT_EQ(w->joint_positions_size(), a.joint_positions_size());
+    EXPECT_EQ(w->frames().skeleton_id(), transport::PoseLayout::of(bvh::to_pose_clip(rig).skeleton).skeleton_id);  // the rig's
+    for (int i = 0; i < a.joint_positions_size(); ++i) worst = std::max(worst, std::abs(w->joint_positions(i) - a.joint_positions(i)));
+    ++compared;
+  }
+  EXPECT_GE(compared, 10);
+  std::printf("retargeted stream: windows within %.2g cm of the original stream's over %d windows\n", worst, compared);
+  // Retargeting a renamed skeleton is exact to rounding (measured 8e-14 cm); the bound leaves
+  // room for float32 inference on inputs that differ in their last bits.
+  EXPECT_LT(worst, 1e-3) << "cm, over " << compared << " windows";
+}
+
 TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   // The model that never saw 'elderly' (models/bandai-locomotion-unseen); the simulator sends
   // walker an elderly demonstration at 3 s. The node adapts in its worker (default

@@ -219,15 +219,35 @@ TEST_F(TrackerTest, PosesOfAnotherOrAWrongSkeletonAreRejectedWithReasons) {
   sut.on_pose(pose_msg("S1", 1, 1, 1.0, fake_skeleton(11.0)), t0);
   EXPECT_EQ(count(*sut.find("S1"), msgs::REJECT_REASON_UNKNOWN_SKELETON), 1u);
 
-  const auto other = fake_skeleton(12.0);  // not the model's
+  // Not the model's, nor one the model's can be driven from (no joint means anything).
+  kinematics::Skeleton other = fake_skeleton(12.0);
+  other.joint_names = {"A", "B"};
   sut.on_skeleton(skeleton_msg("S2", 1, other), t0);
   sut.on_skeleton(skeleton_msg("S2", 1, other), t0);  // latched re-send: not counted again
   sut.on_pose(pose_msg("S2", 1, 1, 1.0, other), t0);
   const SubjectState& s2 = *sut.find("S2");
   EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 2u);
-  EXPECT_NE(s2.rejected.at(RejectReason::kSkeletonMismatch).last_message.find("does not match"),
-            std::string::npos);
+  EXPECT_NE(s2.rejected.at(RejectReason::kSkeletonMismatch).last_message.find("does not match"), std::string::npos);
+  std::string said;  // the skeleton's rejection says why it cannot be retargeted, naming the joints
+  for (const auto& n : sut.take_notices()) said += n.text + "\n";
+  EXPECT_NE(said.find("cannot be retargeted"), std::string::npos) << said;
+  EXPECT_NE(said.find("unmapped: Hips Spine"), std::string::npos) << said;
   EXPECT_EQ(s2.frames_in, 0u);
+}
+
+TEST_F(TrackerTest, AnotherSkeletonTheModelsCanBeDrivenFromIsRetargetedBothWays) {
+  WireTracker sut(predictor, options());
+  const auto other = fake_skeleton(12.0);  // the model's joints, other proportions
+  sut.on_skeleton(skeleton_msg("S2", 1, other), t0);
+  const SubjectState& s2 = *sut.find("S2");
+  ASSERT_TRUE(s2.to_model);
+  ASSERT_TRUE(s2.to_subject);
+  bool said = false;
+  for (const auto& n : sut.take_notices()) said = said || n.text.find("retargeted onto the model's skeleton: Hips <- Hips, Spine <- Spine") != std::string::npos;
+  EXPECT_TRUE(said);
+  for (std::uint64_t f = 1; f <= 3; ++f) sut.on_pose(pose_msg("S2", f, f, 1.0 * f, other), t0);
+  EXPECT_EQ(s2.frames_in, 3u);
+  EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 0u);
 }
 
 TEST_F(TrackerTest, WrongValueCountAndDecodeFailuresAreCountedOnTheSubject) {

@@ -5,9 +5,14 @@
 // (node/wire.hpp) converts messages to and from these. Unit-testable with a fake Predictor.
 //
 // Rules, per subject (pose/<s>, skeleton/<s>, style/<s> name the subject):
-//  - Skeleton: must match the model (Predictor::check_skeleton) and its frame time (2 %),
-//    else rejected SKELETON_MISMATCH, counted once per (publisher, sequence): latched
-//    re-sends of the same message are ignored. A new accepted skeleton resets the history.
+//  - Skeleton: the model's (Predictor::check_skeleton), or one the model's can be driven from
+//    (kinematics/retarget.hpp: joints matched by name across the common conventions, units
+//    and up axis from the message): then the subject's poses and demonstrations are
+//    retargeted onto the model's skeleton and its windows back onto the subject's, and the
+//    map is said once (notice "retargeted"). Its frame time must be the model's (2 %). Else
+//    rejected SKELETON_MISMATCH, naming the joints the map could not cover, counted once per
+//    (publisher, sequence): latched re-sends of the same message are ignored. A new accepted
+//    skeleton resets the history.
 //  - PoseFrame: needs the subject's accepted skeleton (UNKNOWN_SKELETON; SKELETON_MISMATCH
 //    when it names the rejected one); before the first skeleton, up to pending_frames wait
 //    for it. Layout and values checked (pose_from_msg reasons).
@@ -47,6 +52,7 @@
 #include <string_view>
 #include <vector>
 
+#include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/runtime/frame_order.hpp"
 #include "stylecast/runtime/inputs.hpp"
 #include "stylecast/runtime/predictor.hpp"
@@ -97,6 +103,9 @@ struct SubjectState {
   std::string id;
   // Skeleton
   std::optional<kinematics::Skeleton> skeleton;
+  /// For a skeleton other than the model's: the subject's poses onto the model's skeleton, and
+  /// the model's predictions back onto the subject's. Null: the model's own skeleton.
+  std::shared_ptr<const kinematics::Retargeter> to_model, to_subject;
   std::uint64_t skeleton_id = 0;  ///< the accepted skeleton's stable_id
   int joint_count = 0;
   std::string skeleton_publisher;
@@ -104,7 +113,8 @@ struct SubjectState {
   std::uint64_t rejected_skeleton_id = 0;  ///< a skeleton rejected as not the model's
   std::string rejected_skeleton_key;       ///< publisher/sequence of that rejection
   // Poses
-  std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) accepted poses
+  std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) accepted poses (model's skeleton)
+  Eigen::VectorXd last_pose;           ///< the newest accepted pose on the subject's skeleton (gap bridging)
   std::unique_ptr<PredictorState> policy;
   std::optional<std::uint64_t> last_frame_index;
   std::uint64_t first_frame_index = 0;  ///< first accepted (0: none yet)
