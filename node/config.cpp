@@ -35,7 +35,7 @@ constexpr const char* kDescription =
 
 constexpr const char* kFooter =
     "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
-    "window, horizon, stride, subjects: [..], style-library, name, subject-timeout, max-bridge,\n"
+    "window, horizon, stride, subjects: [..], style-library, joint-map, name, subject-timeout, max-bridge,\n"
     "status-period, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
     "pub-hwm, quiet);\n"
     "flags override it.\n"
@@ -183,6 +183,7 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "stride", c.stride, known);
     read(path, root, "subjects", c.subjects, known);
     read(path, root, "style-library", c.style_library, known);
+    read(path, root, "joint-map", c.joint_map, known);
     read(path, root, "subject-timeout", c.subject_timeout_s, known);
     read(path, root, "max-bridge", c.max_bridge_frames, known);
     read(path, root, "status-period", c.status_period_s, known);
@@ -215,6 +216,7 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
   };
   if (root["model"]) rel(c.model);
   if (root["style-library"] || root["style_library"]) rel(c.style_library);
+  if (root["joint-map"] || root["joint_map"]) rel(c.joint_map);
   if (root["curve-key"] || root["curve_key"]) rel(c.curve_key);
   if (root["allow-publishers"] || root["allow_publishers"]) rel(c.allow_publishers);
   if (root["allow-subscribers"] || root["allow_subscribers"]) rel(c.allow_subscribers);
@@ -228,7 +230,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   NodeConfig d;  // defaults, for the help text
   std::string config_file;
   std::vector<std::string> sub;
-  std::optional<std::string> pub, endpoint_file, model, name, style_library;
+  std::optional<std::string> pub, endpoint_file, model, name, style_library, joint_map;
   std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm, adapt_steps;
   std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
   std::optional<double> timeout, status_period, log_period, adapt_max_seconds;
@@ -255,6 +257,10 @@ ParsedArgs parse_args(int argc, char** argv) {
       ->type_name("NAME ...");
   app.add_option("--style-library", style_library, "Directory of BVH demonstrations: presets by file stem")
       ->type_name("DIR");
+  app.add_option("--joint-map", joint_map,
+                 "For streams on another skeleton: YAML of model joint: stream joint, overriding or completing the "
+                 "match by name")
+      ->type_name("FILE.yaml");
   number_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)");
   number_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
                                             "history (default 5)");
@@ -310,6 +316,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (model) c.model = *model;
   if (name) c.name = *name;
   if (style_library) c.style_library = *style_library;
+  if (joint_map) c.joint_map = *joint_map;
   if (window) c.window = *window;
   if (horizon) c.horizon = *horizon;
   if (stride) c.stride = *stride;

@@ -21,6 +21,7 @@ struct NodeConfig {
   int stride = 0;             ///< K: a window every K frames (0: m)
   std::vector<std::string> subjects;  ///< only these subjects (empty: all)
   std::string style_library;          ///< directory of BVH demos (presets)
+  std::string joint_map;              ///< YAML: model joint -> stream joint (streams on another skeleton)
   double subject_timeout_s = 5.0;
   int max_bridge_frames = 5;
   double status_period_s = 1.0;

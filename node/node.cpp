@@ -9,6 +9,7 @@
 
 #include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/kinematics/joint_map_file.hpp"
 #include "stylecast/model/parameters.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/log.hpp"
@@ -96,6 +97,7 @@ runtime::TrackerOptions tracker_options(const NodeConfig& cfg) {
   topt.max_adapted = cfg.max_adapted;
   topt.shard_index = cfg.shard_index;
   topt.shard_count = cfg.shard_count;
+  if (!cfg.joint_map.empty()) topt.joint_map = kinematics::read_joint_map(cfg.joint_map);
   // The peers of a shard group publish their status as often as this node (one --status-period
   // for the group): two periods without one and the peer's subjects count as unserved.
   topt.shard_peer_timeout = std::chrono::milliseconds(static_cast<long>(2000 * cfg.status_period_s));

@@ -12,8 +12,6 @@
 #include <string>
 #include <vector>
 
-#include <yaml-cpp/yaml.h>
-
 #include "commands.hpp"
 #include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/cli.hpp"
@@ -21,6 +19,7 @@
 #include "stylecast/data/motion_file.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/take_eval.hpp"
+#include "stylecast/kinematics/joint_map_file.hpp"
 #include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/render/stick_figure.hpp"
@@ -84,20 +83,6 @@ std::vector<fs::path> bvh_files(const std::vector<std::string>& inputs, const st
   return files;
 }
 
-/// A joint map file: YAML, model joint name -> the takes' joint name ("" or null: none).
-std::map<std::string, std::string> read_joint_map(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, std::string("not a YAML joint map: ") + e.what());
-  }
-  if (!root.IsMap()) throw InputError(path, "a joint map is a mapping: model joint: take joint");
-  std::map<std::string, std::string> map;
-  for (const auto& kv : root) map[kv.first.as<std::string>()] = kv.second.IsNull() ? "" : kv.second.as<std::string>();
-  return map;
-}
-
 void run_eval_bvh(const EvalBvhOptions& opt) {
   const model::MotionModel model = model::MotionModel::load(opt.model_dir);
   const model::ModelInfo& info = model.info();
@@ -150,7 +135,7 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
   if (!kinematics::same_body(*skeleton, info.skeleton)) {
     const kinematics::JointMap map =
         kinematics::match_joints(*skeleton, info.skeleton, opt.joint_map.empty() ? std::map<std::string, std::string>{}
-                                                                                 : read_joint_map(opt.joint_map));
+                                                                                 : kinematics::read_joint_map(opt.joint_map));
     try {
       to_model.emplace(*skeleton, info.skeleton, map);
     } catch (const InputError& e) {

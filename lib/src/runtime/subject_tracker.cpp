@@ -213,7 +213,7 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
   } catch (const InputError& e) {
     // Not the model's skeleton: one the model's can be driven from?
     try {
-      const kinematics::JointMap map = kinematics::match_joints(*skeleton, predictor_.skeleton());
+      const kinematics::JointMap map = kinematics::match_joints(*skeleton, predictor_.skeleton(), options_.joint_map);
       to_model = std::make_shared<const kinematics::Retargeter>(*skeleton, predictor_.skeleton(), map);
       to_subject = std::make_shared<const kinematics::Retargeter>(predictor_.skeleton(), *skeleton, to_model->inverse_map());
     } catch (const std::exception& r) {

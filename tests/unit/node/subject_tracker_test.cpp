@@ -250,6 +250,18 @@ TEST_F(TrackerTest, AnotherSkeletonTheModelsCanBeDrivenFromIsRetargetedBothWays)
   EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 0u);
 }
 
+TEST_F(TrackerTest, AJointMapCompletesWhatTheNamesCannotSay) {
+  auto opt = options();
+  opt.joint_map = {{"Hips", "A"}, {"Spine", "B"}};  // node --joint-map
+  WireTracker sut(predictor, opt);
+  kinematics::Skeleton other = fake_skeleton(12.0);
+  other.joint_names = {"A", "B"};
+  sut.on_skeleton(skeleton_msg("S2", 1, other), t0);
+  const SubjectState& s2 = *sut.find("S2");
+  EXPECT_TRUE(s2.to_model);
+  EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 0u);
+}
+
 TEST_F(TrackerTest, WrongValueCountAndDecodeFailuresAreCountedOnTheSubject) {
   WireTracker sut(predictor, options());
   sut.on_skeleton(skeleton_msg("S1"), t0);

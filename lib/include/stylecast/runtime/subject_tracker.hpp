@@ -92,6 +92,9 @@ struct TrackerOptions {
   /// shard_index) arrived within this; the other shards' subjects seen since then without
   /// one are reported unserved (NodeStatus.unserved_subjects).
   std::chrono::milliseconds shard_peer_timeout{500};
+  /// For streams on another skeleton: model joint -> stream joint, overriding or completing
+  /// the match by name (kinematics::match_joints; node --joint-map).
+  std::map<std::string, std::string> joint_map;
 };
 
 /// The shard (0 .. count-1) of a subject id: FNV-1a 64 of the id modulo count, the same on
