@@ -13,13 +13,13 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "rig_options.hpp"
 #include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/motion_file.hpp"
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/take_eval.hpp"
-#include "stylecast/kinematics/joint_map_file.hpp"
 #include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/render/stick_figure.hpp"
@@ -37,9 +37,7 @@ struct EvalBvhOptions {
   std::vector<double> horizons_ms = eval::TakeEvalOptions{}.horizons_ms;
   std::string json_path, plot_path;
   std::string split;  // "test" or "train": that part of a take directory's split (data/takes.hpp)
-  std::string joint_map;      // YAML: model joint -> take joint
-  std::string up = "y";       // the takes' up axis (BVH files do not say)
-  std::string units = "cm";   // the takes' length unit (BVH files do not say)
+  RigOptions rig;
   double test_fraction = data::TakeSplitOptions{}.test_fraction;
   bool quiet = false;
 };
@@ -108,8 +106,7 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
   bool resampled = false;
   for (const fs::path& file : bvh_files(opt.inputs, opt.split, opt.test_fraction)) {
     data::MotionFile motion = data::read_motion(file, {});
-    motion.clip.skeleton.up_axis = opt.up == "z" ? 2 : 1;
-    motion.clip.skeleton.length_unit = opt.units;
+    opt.rig.apply_to(motion.clip.skeleton);
     if (!skeleton) {
       skeleton = motion.clip.skeleton;
       first = file;
@@ -131,20 +128,11 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
   eval::Predictor predict = [&model](const kinematics::PoseSequence& history, int frames) {
     return model.predict(history, frames);
   };
-  std::optional<kinematics::Retargeter> to_model, back;
-  if (!kinematics::same_body(*skeleton, info.skeleton)) {
-    const kinematics::JointMap map =
-        kinematics::match_joints(*skeleton, info.skeleton, opt.joint_map.empty() ? std::map<std::string, std::string>{}
-                                                                                 : kinematics::read_joint_map(opt.joint_map));
-    try {
-      to_model.emplace(*skeleton, info.skeleton, map);
-    } catch (const InputError& e) {
-      throw InputError(first.string(), e.what());
-    }
-    back.emplace(info.skeleton, *skeleton, to_model->inverse_map());
-    if (!opt.quiet) std::cerr << "eval bvh: retargeted onto the model's skeleton: " << map.describe(*skeleton, info.skeleton) << std::endl;
-    predict = [&model, &to_model, &back](const kinematics::PoseSequence& history, int frames) {
-      return back->apply_poses(model.predict(to_model->apply_poses(history), frames));
+  const std::optional<Retargeting> retarget = retargeting_for(*skeleton, info.skeleton, opt.rig, first.string());
+  if (retarget) {
+    if (!opt.quiet) std::cerr << "eval bvh: retargeted onto the model's skeleton: " << retarget->describe << std::endl;
+    predict = [&model, &retarget](const kinematics::PoseSequence& history, int frames) {
+      return retarget->back.apply_poses(model.predict(retarget->to_model.apply_poses(history), frames));
     };
   }
   std::vector<eval::NamedPredictor> methods = {
@@ -196,13 +184,7 @@ void add_eval_bvh_command(CLI::App& app) {
       ->check(CLI::IsMember({"test", "train"}));
   cmd->add_option("--test-fraction", opt->test_fraction, "The split's test fraction (the shipped models': 0.2)")
       ->capture_default_str();
-  cmd->add_option("--joint-map", opt->joint_map,
-                  "YAML: model joint: take joint, overriding or completing the map matched by name")
-      ->type_name("FILE.yaml");
-  cmd->add_option("--up", opt->up, "The takes' up axis (BVH files do not say)")->capture_default_str()->check(CLI::IsMember({"y", "z"}));
-  cmd->add_option("--units", opt->units, "The takes' length unit (BVH files do not say)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"mm", "cm", "m", "in"}));
+  add_rig_options(cmd, opt->rig);
   cmd->add_flag("-q,--quiet", opt->quiet, "No progress line on stderr");
   cmd->footer(
       "Each window: the model's history (its model.json) as context, then its predictions against the take's\n"

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "rig_options.hpp"
 #include "stylecast/common/cli.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/data/h36m.hpp"
@@ -21,9 +22,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// A motion file as the model sees it: BVH on the model's skeleton and rate, or pose text whose
-/// values are the model's pose vector, used frame by frame at the model's rate.
-data::MotionFile read_motion(const fs::path& path, const model::MotionModel& model) {
+/// A motion file as the model can take it: BVH at the model's rate, on its skeleton or on one the
+/// model's can be driven from (rig_options.hpp: retargeted), or pose text whose values are the
+/// model's pose vector, used frame by frame at the model's rate.
+data::MotionFile read_motion(const fs::path& path, const model::MotionModel& model, const RigOptions& rig) {
   const auto& info = model.info();
   data::MotionReadOptions read;
   data::PoseTextLayout layout;
@@ -35,7 +37,7 @@ data::MotionFile read_motion(const fs::path& path, const model::MotionModel& mod
   read.text_layout = layout;
   data::MotionFile f = data::read_motion(path, read);
   if (f.format == data::MotionFormat::kBvh) {
-    model.check_skeleton(f.clip.skeleton, path.string());
+    rig.apply_to(f.clip.skeleton);
     if (std::abs(f.clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
       throw InputError(path.string(), "frame time " + std::to_string(f.clip.frame_time_s) +
                                           " s differs from the model's " + std::to_string(info.frame_time_s) +
@@ -70,8 +72,9 @@ ClipSpec parse_clip(const std::string& text) {
 }
 
 /// The clip's frames of its file. @throws InputError for a range outside the file.
-data::MotionFile read_clip(const ClipSpec& spec, const model::MotionModel& model, const char* what) {
-  data::MotionFile m = read_motion(spec.path, model);
+data::MotionFile read_clip(const ClipSpec& spec, const model::MotionModel& model, const RigOptions& rig,
+                           const char* what) {
+  data::MotionFile m = read_motion(spec.path, model, rig);
   if (spec.range) {
     const auto [from, to] = *spec.range;
     kinematics::PoseSequence& poses = m.clip.poses;
@@ -93,6 +96,7 @@ struct PredictOptions {
   int threads = 1;
   bool include_context = false;
   int adapt_steps = model::AdaptOptions{}.steps;  // test-time adaptation to --demo (0: b alone)
+  RigOptions rig;
 };
 
 void run_predict(const PredictOptions& opt) {
@@ -130,7 +134,10 @@ void run_predict(const PredictOptions& opt) {
   std::optional<Eigen::VectorXf> b;
   std::optional<model::Adaptation> adapted;
   if (!opt.demo.empty()) {
-    const auto demo = read_clip(parse_clip(opt.demo), model, "demo").clip.poses;
+    const data::MotionFile demo_file = read_clip(parse_clip(opt.demo), model, opt.rig, "demo");
+    const auto demo_retarget = retargeting_for(demo_file.clip.skeleton, model.info().skeleton, opt.rig, opt.demo);
+    const kinematics::PoseSequence demo =
+        demo_retarget ? demo_retarget->to_model.apply_poses(demo_file.clip.poses) : demo_file.clip.poses;
     if (opt.adapt_steps > 0) {
       const auto ao = model::AdaptOptions::with_steps(opt.adapt_steps);
       if (demo.rows() < ao.min_demo_frames(cfg.window))
@@ -148,13 +155,20 @@ void run_predict(const PredictOptions& opt) {
 
   for (const auto& spec : inputs) {
     const fs::path& input = spec.path;
-    const data::MotionFile ctx = read_clip(spec, model, "context");
+    const data::MotionFile ctx = read_clip(spec, model, opt.rig, "context");
+    // Another rig: its frames onto the model's skeleton, the prediction back onto its.
+    const std::optional<Retargeting> retarget =
+        ctx.format == data::MotionFormat::kBvh ? retargeting_for(ctx.clip.skeleton, model.info().skeleton, opt.rig, input.string())
+                                               : std::nullopt;
+    if (retarget) std::cerr << input.string() << ": retargeted onto the model's skeleton: " << retarget->describe << "\n";
     // The policy reads the last `history` frames; b (prediction) the first demo_length frames
     // of what it is given: give it the most recent max(history, demo_length) frames.
     const Eigen::Index keep = std::min<Eigen::Index>(ctx.clip.poses.rows(), std::max(cfg.history, cfg.demo_length));
-    const kinematics::PoseSequence history = ctx.clip.poses.bottomRows(keep);
+    kinematics::PoseSequence history = ctx.clip.poses.bottomRows(keep);
+    if (retarget) history = retarget->to_model.apply_poses(history);
     kinematics::PoseSequence result =
         b ? generator.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
+    if (retarget) result = retarget->back.apply_poses(result);
     if (opt.include_context) {
       kinematics::PoseSequence both(ctx.clip.poses.rows() + result.rows(), ctx.clip.poses.cols());
       both << ctx.clip.poses, result;
@@ -194,6 +208,7 @@ void add_predict_commands(CLI::App& app) {
       ->capture_default_str()->check(stylecast::cli::in_range(0, 10000));
   cmd->add_option("--out", opt->out, "Output file (one context) or directory (several)")->required();
   cmd->add_flag("--include-context", opt->include_context, "Write the context frames before the predicted ones");
+  add_rig_options(cmd, opt->rig);  // BVH on another rig's skeleton: retargeted, written back on it
   cmd->add_option("--threads", opt->threads, "Inference threads")->check(stylecast::cli::positive());
   cmd->callback([opt] {
     model::set_inference_threads(opt->threads);

@@ -112,6 +112,39 @@ TEST(EvalBvhCli, ATakeFromAnotherRigIsRetargetedAndScoresAsTheOriginal) {
       }
 }
 
+TEST(PredictCli, AContextFromAnotherRigIsPredictedOnItsOwnSkeleton) {
+  STYLECAST_REQUIRE_DATA("bandai2");
+  const fs::path take = test::data_dir() / "bandai2" / "dataset-2_walk_normal_001.bvh";
+  const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
+  const std::string tag = std::to_string(::getpid());
+  const fs::path dir = fs::temp_directory_path() / ("stylecast_predict_rig_" + tag);
+  fs::create_directories(dir);
+  write_as_another_rig(take, dir / "rig.bvh");
+  const std::string common = " --model '" + model.string() + "' --frames 20";
+  const auto a = test::run_stylecast("predict --context '" + take.string() + ":0:60'" + common + " --out '" +
+                                     (dir / "a.bvh").string() + "'");
+  const auto b = test::run_stylecast("predict --context '" + (dir / "rig.bvh").string() + ":0:60'" + common +
+                                     " --up z --units m --out '" + (dir / "b.bvh").string() + "'");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_NE(b.output.find("retargeted onto the model's skeleton"), std::string::npos) << b.output;
+  const kinematics::PoseClip pa = bvh::to_pose_clip(bvh::read_file(dir / "a.bvh"));
+  kinematics::PoseClip pb = bvh::to_pose_clip(bvh::read_file(dir / "b.bvh"));
+  fs::remove_all(dir);
+  EXPECT_EQ(pb.skeleton.joint_names.front(), "Reference");  // written on the rig's own skeleton
+  ASSERT_EQ(pa.poses.rows(), 20);
+  ASSERT_EQ(pb.poses.rows(), 20);
+  Eigen::Matrix3d c;
+  c << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  double worst = 0;
+  for (int f = 0; f < 20; ++f) {
+    const kinematics::JointPositions ja = kinematics::forward_kinematics(pa.skeleton, pa.poses.row(f).transpose());
+    const kinematics::JointPositions jb = kinematics::forward_kinematics(pb.skeleton, pb.poses.row(f).transpose()) * c * 100.0;
+    worst = std::max(worst, (ja - jb).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 0.05) << "cm";  // the same prediction, to the files' 6 decimals
+}
+
 TEST(EvalBvhCli, ATakeOnAnotherSkeletonIsRefusedWithItsPath) {
   const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
   const fs::path file = fs::temp_directory_path() / ("stylecast_eval_bvh_other_" + std::to_string(::getpid()) + ".bvh");
