@@ -1,9 +1,11 @@
 #include "stylecast/kinematics/retarget.hpp"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cctype>
+#include <optional>
 #include <utility>
 
 #include "stylecast/common/error.hpp"
@@ -239,21 +241,38 @@ Retargeter::Retargeter(const Skeleton& source, const Skeleton& target, JointMap 
   const double hs = rest_hip_height(source_), ht = rest_hip_height(target_);
   path_scale_ = hs > 0 && ht > 0 ? ht / hs : 1.0;
 
-  // Rest-bone alignment: for each mapped joint, the rotation taking its rest bone (toward the
-  // nearest mapped descendant) onto the source's rest bone between the same two joints.
+  // Rest-bone alignment: for each mapped joint, the rotation that turns its rest subtree (the
+  // vectors to every mapped joint below it) onto the source's rest subtree between the same
+  // joints, in the least-squares sense (Kabsch): one bone fixes a direction, the others fix
+  // the turn about it (which way a knee bends, where the hips face). One vector alone: the
+  // shortest rotation onto it.
+  // The fixed joints above the translation joint, and its own offset, are no bones: left alone.
   const JointPositions pt = rest_positions(target_), ps = rest_positions(source_);
   rest_.assign(target_.joint_count(), Eigen::Matrix3d::Identity());
-  // The fixed joints above the translation joint, and its own offset, are no bones: left alone.
   for (int t = 0; t < target_.joint_count(); ++t) {
     if (map_.source_of[t] < 0 || !below(target_, t, target_.translation_joint)) continue;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+    std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> first;
+    int vectors = 0;
     for (int c = t + 1; c < target_.joint_count(); ++c) {
       if (!below(target_, c, t) || map_.source_of[c] < 0) continue;
       const Eigen::Vector3d dt = (pt.row(c) - pt.row(t)).transpose();
       const Eigen::Vector3d ds = up_ * (ps.row(map_.source_of[c]) - ps.row(map_.source_of[t])).transpose();
-      if (dt.norm() > 1e-9 && ds.norm() > 1e-9)
-        rest_[t] = Eigen::Quaterniond::FromTwoVectors(dt, ds).toRotationMatrix();
-      break;
+      if (dt.norm() < 1e-9 || ds.norm() < 1e-9) continue;
+      if (!first) first.emplace(dt, ds);
+      h += dt.normalized() * ds.normalized().transpose();
+      ++vectors;
     }
+    if (!first) continue;
+    Eigen::Matrix3d r = Eigen::Quaterniond::FromTwoVectors(first->first, first->second).toRotationMatrix();
+    if (vectors >= 2) {
+      const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+      d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+      // Collinear vectors (a straight chain) leave the turn about them free: keep the shortest.
+      if (svd.singularValues()(1) > 1e-6 * svd.singularValues()(0)) r = svd.matrixV() * d * svd.matrixU().transpose();
+    }
+    rest_[t] = r;
   }
 }
 

@@ -6,6 +6,8 @@
 
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include "stylecast/common/error.hpp"
 #include "stylecast/kinematics/rotation.hpp"
 #include "test_support.hpp"
@@ -110,6 +112,25 @@ TEST(Retarget, ATPoseRigDrivesAnAPoseModelAndTheWayBackIsExact) {
     const Eigen::VectorXd again = back.apply_pose(there.apply_pose(pose));
     EXPECT_EIGEN_NEAR(forward_kinematics(source, again), forward_kinematics(source, pose), 1e-9);
   }
+}
+
+TEST(Retarget, TheRestSubtreeFixesTheTurnAboutABoneNotJustItsDirection) {
+  // A source that faces another way at rest: its arm and leg turned 90 degrees about the
+  // vertical (the spine, the hips' first bone, is vertical, so its direction alone cannot
+  // tell). At rest the target's thigh and foot must point where the source's do.
+  const Skeleton target = bandai_like();
+  Skeleton source = target;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  for (int j : {4, 5, 6, 7, 8}) source.offsets[j] = turn * source.offsets[j];
+  const Retargeter r(source, target, match_joints(source, target));
+  Eigen::VectorXd rest = Eigen::VectorXd::Zero(pose_dim(source.joint_count()));
+  rest.head<3>() = source.offsets[1];
+  const JointPositions ps = forward_kinematics(source, rest);
+  const JointPositions pt = forward_kinematics(target, r.apply_pose(rest));
+  const Eigen::Vector3d hip_s = (ps.row(6) - ps.row(1)).transpose(), hip_t = (pt.row(6) - pt.row(1)).transpose();
+  EXPECT_NEAR(hip_t.normalized().dot(hip_s.normalized()), 1.0, 1e-9) << hip_t.transpose() << " vs " << hip_s.transpose();
+  const Eigen::Vector3d foot_s = (ps.row(8) - ps.row(7)).transpose(), foot_t = (pt.row(8) - pt.row(7)).transpose();
+  EXPECT_NEAR(foot_t.normalized().dot(foot_s.normalized()), 1.0, 1e-9) << foot_t.transpose() << " vs " << foot_s.transpose();
 }
 
 TEST(Retarget, ASkeletonThatCannotPlaceTheBodyIsRefusedNamingTheMissingJoints) {

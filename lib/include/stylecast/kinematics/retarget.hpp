@@ -10,8 +10,9 @@
 //
 // Poses are carried through world orientations: each mapped target joint takes the source
 // joint's world orientation (turned from the source's up axis to the target's), composed with
-// the rotation that turns the target's rest bone onto the source's rest bone (toward the first
-// mapped child), so a T-pose rig drives an A-pose model. Unmapped target joints keep a fill
+// the rotation that best turns the target's rest subtree onto the source's (the vectors to the
+// mapped joints below it, Kabsch; one vector: the shortest rotation onto it), so a T-pose rig
+// drives an A-pose model and a rig that faces another way at rest is turned to face alike. Unmapped target joints keep a fill
 // rotation (the model's mean, or rest). The translation joint's path is scaled by the ratio of
 // the two skeletons' leg lengths (rest height of the translation joint above the lowest joint
 // below it, units included), so the feet keep their steps.
