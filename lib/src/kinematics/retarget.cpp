@@ -240,10 +240,6 @@ Retargeter::Retargeter(const Skeleton& source, const Skeleton& target, JointMap 
   up_ = up_axis_change(source_.up_axis, target_.up_axis);
   const double hs = rest_hip_height(source_), ht = rest_hip_height(target_);
   path_scale_ = hs > 0 && ht > 0 ? ht / hs : 1.0;
-  // Where each skeleton's floor is, along its up axis: its translation joint's offset (where its
-  // take starts: on the floor at hip height for BVH takes, at the origin for H3.6M) less its leg.
-  auto floor_of = [](const Skeleton& s, double leg) { return s.offsets[s.translation_joint][s.up_axis == 2 ? 2 : 1] - leg; };
-  vertical_shift_ = floor_of(target_, ht) - path_scale_ * floor_of(source_, hs);
 
   // Rest-bone alignment: for each mapped joint, the rotation that turns its rest subtree (the
   // vectors to every mapped joint below it) onto the source's rest subtree between the same
@@ -310,7 +306,6 @@ Eigen::VectorXd Retargeter::apply_pose(const Eigen::Ref<const Eigen::VectorXd>& 
     out.segment<3>(3 + 3 * j) = matrix_to_expmap(local);
     if (j == target_.translation_joint) {
       pt[j] = path_scale_ * (up_ * ps.row(s).transpose());
-      pt[j][target_.up_axis == 2 ? 2 : 1] += vertical_shift_;  // floor onto floor
       out.head<3>() = parent_g.transpose() * (pt[j] - parent_p);
     } else {
       pt[j] = parent_p + parent_g * target_.offsets[j];

@@ -80,7 +80,6 @@ class Retargeter {
   Eigen::Matrix3d up_;                   // source world -> target world
   std::vector<Eigen::Matrix3d> rest_;    // per target joint: its rest-bone alignment
   double path_scale_ = 1.0;
-  double vertical_shift_ = 0.0;          // target up-axis offset putting floor onto floor
 };
 
 /// Poses at one frame time resampled to another (any ratio, up or down): frame k of the result
