@@ -276,22 +276,31 @@ TEST(NodeIntegration, AStreamOnAnotherRigsSkeletonIsRetargetedAndItsWindowsComeB
   const fs::path rig_file = dir.path() / "rig.bvh";
   bvh::write_file(rig_file, rig);
   // One simulator and node per stream, the subject named alike (its name staggers when the
-  // node re-encodes the history style): only the skeleton differs.
-  NodeRun original({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop"}, {"--stride", "2"});
-  NodeRun run({"--bvh", rig_file.string(), "--subject", "walker", "--loop"}, {"--stride", "2"});
+  // node re-encodes the history style): only the skeleton differs. A window every frame, so
+  // both nodes have windows on the same frames whichever frame each heard first; compared once
+  // both have 90 frames behind their first window (the 60 frames b is encoded from, then 30 of
+  // the policy's history), when what they predict no longer depends on when they started.
+  NodeRun original({"--bvh", take("walk_normal_001").string(), "--subject", "walker", "--loop"}, {"--stride", "1"});
+  NodeRun run({"--bvh", rig_file.string(), "--subject", "walker", "--loop"}, {"--stride", "1"});
   std::map<std::uint64_t, const msgs::PredictedWindow*> walker, rigged;
+  std::uint64_t settled = 0;  // first frame compared
+  auto pairs = [&] {
+    walker.clear();
+    rigged.clear();
+    for (const auto& w : original.windows["walker"]) walker[w.first_frame_index()] = &w;
+    for (const auto& w : run.windows["walker"]) rigged[w.first_frame_index()] = &w;
+    if (walker.empty() || rigged.empty()) return 0;
+    settled = std::max(walker.begin()->first, rigged.begin()->first) + 90;
+    int both = 0;
+    for (const auto& [f, w] : rigged) both += walker.count(f) > 0 && f >= settled;
+    return both;
+  };
   ASSERT_TRUE(run.receive_until(
       [&] {
         original.receive_until([] { return false; }, 20ms);
-        walker.clear();
-        rigged.clear();
-        for (const auto& w : original.windows["walker"]) walker[w.first_frame_index()] = &w;
-        for (const auto& w : run.windows["walker"]) rigged[w.first_frame_index()] = &w;
-        int both = 0;
-        for (const auto& [f, w] : rigged) both += walker.count(f) > 0 && f > 150;  // both past their first style encodings
-        return both >= 10;
+        return pairs() >= 10;
       },
-      40s))
+      60s))
       << run.node_log();
   EXPECT_NE(run.node_log().find("retargeted onto the model's skeleton: joint_Root <- joint_Root, Hips <- mixamorig:Hips"),
             std::string::npos)
@@ -302,7 +311,7 @@ TEST(NodeIntegration, AStreamOnAnotherRigsSkeletonIsRetargetedAndItsWindowsComeB
   double worst = 0;
   int compared = 0;
   for (const auto& [f, w] : rigged) {
-    if (!walker.count(f) || f <= 150) continue;
+    if (!walker.count(f) || f < settled) continue;
     const msgs::PredictedWindow& a = *walker.at(f);
     ASSERT_EQ(w->joint_positions_size(), a.joint_positions_size());
     EXPECT_EQ(w->frames().skeleton_id(), transport::PoseLayout::of(bvh::to_pose_clip(rig).skeleton).skeleton_id);  // the rig's
