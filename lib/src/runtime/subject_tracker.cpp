@@ -319,7 +319,7 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
                            std::to_string(last->frame_index) + ")");
       break;
     case FrameVerdict::kBridged: {
-      const Eigen::VectorXd from = s.last_pose;
+      const Eigen::VectorXd from = s.to_model ? s.last_pose : s.recent.back();  // on the subject's skeleton
       for (std::uint64_t k = 1; k <= order.missing; ++k)
         accept_pose(s, interpolate_pose(from, *pose, static_cast<double>(k) / static_cast<double>(order.missing + 1)));
       ++s.gaps_bridged;
@@ -344,10 +344,14 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
 }
 
 void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
-  s.last_pose = pose;
-  const Eigen::VectorXd model_pose = s.to_model ? s.to_model->apply_pose(pose) : pose;
-  predictor_.observe(*s.policy, model_pose);
-  s.recent.push_back(model_pose);
+  // On the model's skeleton: the subject's own pose as it is (the common path, no copy more).
+  if (s.to_model) {
+    s.last_pose = pose;
+    s.recent.push_back(s.to_model->apply_pose(pose));
+  } else {
+    s.recent.push_back(pose);
+  }
+  predictor_.observe(*s.policy, s.recent.back());
   while (s.recent.size() > keep_frames_) s.recent.pop_front();
   ++s.frames_since_style_encode;
   if (++s.frames_since_window >= stride_) {
@@ -396,7 +400,9 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
       return;
     }
     // On the model's skeleton (the subject's own when it is the model's).
-    const PoseSequence demo = s.to_model ? s.to_model->apply_poses(*poses) : *poses;
+    std::optional<PoseSequence> retargeted;
+    if (s.to_model) retargeted = s.to_model->apply_poses(*poses);
+    const PoseSequence& demo = retargeted ? *retargeted : *poses;
     try {
       next.b = predictor_.encode_behavior(demo);
     } catch (const std::exception& e) {

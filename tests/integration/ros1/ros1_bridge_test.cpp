@@ -15,10 +15,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "child_process.hpp"
 #include "free_port.hpp"
-#include "integration_paths.hpp"
-#include "process_files.hpp"
+#include "test_processes.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
 
@@ -41,24 +39,18 @@ TEST(Ros1Bridge, RostopicEchoReceivesTheWindowsJointPositionsAsAMarkerArray) {
   if (!fs::exists(take)) GTEST_SKIP() << "absent: " << take;
   for (const char* tool : {"/usr/bin/rosmaster", "/usr/bin/rostopic"})
     if (!fs::exists(tool)) GTEST_SKIP() << tool << " not installed (scripts/setup installs ROS 1's core)";
-  TempDir dir("stylecast_ros1_");
+  TestProcesses procs("stylecast_ros1_");
   // The ROS environment of every process started below (they inherit this one's).
   const std::string master = "http://127.0.0.1:" + std::to_string(free_tcp_port());
   ::setenv("ROS_MASTER_URI", master.c_str(), 1);
   ::setenv("ROS_IP", "127.0.0.1", 1);
-  ::setenv("ROS_HOME", (dir.path() / "ros").c_str(), 1);  // logs
-  auto start = [&](const std::string& name, std::vector<std::string> argv) {
-    return std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
-  };
-  auto rosmaster = start("master", {"/usr/bin/rosmaster", "--core", "-p", master.substr(master.rfind(':') + 1)});
-  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--bvh", take.string(), "--subject", "walker", "--loop",
-                           "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (dir / "sim.ep").string(), "-q"});
-  const std::string sim_ep = wait_endpoint(dir / "sim.ep", *sim, 20s);
-  ASSERT_FALSE(sim_ep.empty()) << read_text(dir / "sim.err");
-  auto node = start("node", {(kBin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
-                             "--endpoint-file", (dir / "node.ep").string(), "--model", kModel.string()});
-  const std::string node_ep = wait_endpoint(dir / "node.ep", *node, 30s);
-  ASSERT_FALSE(node_ep.empty()) << read_text(dir / "node.err");
+  ::setenv("ROS_HOME", procs.file("ros").c_str(), 1);  // logs
+  procs.start("master", {"/usr/bin/rosmaster", "--core", "-p", master.substr(master.rfind(':') + 1)});
+  const auto eps = procs.start_sim_and_node(take, "walker");
+  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
+  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
+  const std::string& sim_ep = eps.sim;
+  const std::string& node_ep = eps.node;
   // The windows as the node sends them, to compare with what ROS receives.
   tr::Context context;
   tr::Subscriber listener(context);
@@ -67,25 +59,25 @@ TEST(Ros1Bridge, RostopicEchoReceivesTheWindowsJointPositionsAsAMarkerArray) {
 
   // The bridge refuses to start without a master (exit 1): start it again until rosmaster,
   // which takes a second or so to listen, answers.
-  std::unique_ptr<ChildProcess> bridge;
+  ChildProcess* bridge = nullptr;
   const auto master_by = std::chrono::steady_clock::now() + 30s;
   for (;;) {
-    bridge = start("bridge", {(kBin / "stylecast-ros1").string(), "--sub", node_ep, sim_ep});
+    bridge = &procs.start("bridge", {(kBin / "stylecast-ros1").string(), "--sub", node_ep, sim_ep});
     std::this_thread::sleep_for(500ms);
     if (!bridge->wait_for_exit(0ms).has_value() || std::chrono::steady_clock::now() > master_by) break;
   }
-  ASSERT_FALSE(bridge->wait_for_exit(0ms).has_value()) << read_text(dir / "bridge.err") << read_text(dir / "master.err");
+  ASSERT_FALSE(bridge->wait_for_exit(0ms).has_value()) << procs.log("bridge") << procs.log("master");
   const auto publishing_by = std::chrono::steady_clock::now() + 30s;
-  while (read_text(dir / "bridge.err").find("publishing /stylecast/prediction/walker") == std::string::npos &&
+  while (procs.log("bridge").find("publishing /stylecast/prediction/walker") == std::string::npos &&
          std::chrono::steady_clock::now() < publishing_by) {
-    ASSERT_FALSE(bridge->wait_for_exit(0ms).has_value()) << read_text(dir / "bridge.err") << read_text(dir / "master.err");
+    ASSERT_FALSE(bridge->wait_for_exit(0ms).has_value()) << procs.log("bridge") << procs.log("master");
     std::this_thread::sleep_for(50ms);
   }
-  ASSERT_NE(read_text(dir / "bridge.err").find("publishing /stylecast/prediction/walker"), std::string::npos)
-      << read_text(dir / "bridge.err");
+  ASSERT_NE(procs.log("bridge").find("publishing /stylecast/prediction/walker"), std::string::npos)
+      << procs.log("bridge");
 
-  auto echo = start("echo", {"/usr/bin/rostopic", "echo", "-n", "1", "/stylecast/prediction/walker"});
-  ASSERT_EQ(echo->wait_for_exit(40s), 0) << read_text(dir / "echo.err") << read_text(dir / "echo.out");
+  ChildProcess& echo = procs.start("echo", {"/usr/bin/rostopic", "echo", "-n", "1", "/stylecast/prediction/walker"});
+  ASSERT_EQ(echo.wait_for_exit(40s), 0) << procs.log("echo") << procs.out("echo");
   std::map<std::int64_t, msgs::PredictedWindow> windows;
   while (auto received = listener.receive(200ms))
     if (*received)
@@ -93,10 +85,10 @@ TEST(Ros1Bridge, RostopicEchoReceivesTheWindowsJointPositionsAsAMarkerArray) {
   ASSERT_FALSE(windows.empty());
 
   // rostopic prints YAML documents ending with "---".
-  const std::vector<YAML::Node> docs = YAML::LoadAll(read_text(dir / "echo.out"));
-  ASSERT_FALSE(docs.empty()) << read_text(dir / "echo.out");
+  const std::vector<YAML::Node> docs = YAML::LoadAll(procs.out("echo"));
+  ASSERT_FALSE(docs.empty()) << procs.out("echo");
   const YAML::Node markers = docs.front()["markers"];
-  ASSERT_TRUE(markers && markers.IsSequence()) << read_text(dir / "echo.out");
+  ASSERT_TRUE(markers && markers.IsSequence()) << procs.out("echo");
   const YAML::Node first = markers[0];
   const std::int64_t stamp =
       first["header"]["stamp"]["secs"].as<std::int64_t>() * 1000000000 + first["header"]["stamp"]["nsecs"].as<std::int64_t>();
@@ -126,8 +118,8 @@ TEST(Ros1Bridge, RostopicEchoReceivesTheWindowsJointPositionsAsAMarkerArray) {
   EXPECT_EQ(checked, m * joints);
 
   bridge->send_signal(SIGINT);
-  EXPECT_EQ(bridge->wait_for_exit(10s), 0) << read_text(dir / "bridge.err");
-  EXPECT_NE(read_text(dir / "bridge.err").find("windows and"), std::string::npos) << read_text(dir / "bridge.err");
+  EXPECT_EQ(bridge->wait_for_exit(10s), 0) << procs.log("bridge");
+  EXPECT_NE(procs.log("bridge").find("windows and"), std::string::npos) << procs.log("bridge");
 }
 
 }  // namespace

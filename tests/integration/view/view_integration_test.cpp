@@ -19,9 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "child_process.hpp"
-#include "integration_paths.hpp"
-#include "process_files.hpp"
+#include "test_processes.hpp"
 
 namespace stylecast {
 namespace {
@@ -57,30 +55,22 @@ TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvert
   const fs::path take = test::take("walk_normal_001");
   if (!fs::exists(take)) GTEST_SKIP() << "absent: " << take;
   if (!fs::exists(kJudges / "node_modules" / "@foxglove" / "ws-protocol")) GTEST_SKIP() << "npm judges not installed";
-  TempDir dir("stylecast_view_");
-  auto start = [&](const std::string& name, std::vector<std::string> argv) {
-    return std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
-  };
-  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--bvh", take.string(), "--subject", "walker", "--loop",
-                           "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (dir / "sim.ep").string(), "-q"});
-  const std::string sim_ep = wait_endpoint(dir / "sim.ep", *sim, 20s);
-  ASSERT_FALSE(sim_ep.empty()) << read_text(dir / "sim.err");
-  auto node = start("node", {(kBin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
-                             "--endpoint-file", (dir / "node.ep").string(), "--model", kModel.string()});
-  const std::string node_ep = wait_endpoint(dir / "node.ep", *node, 30s);
-  ASSERT_FALSE(node_ep.empty()) << read_text(dir / "node.err");
-  auto view = start("view", {(kBin / "stylecast").string(), "view", "--sub", sim_ep, node_ep, "--port", "0",
-                             "--port-file", (dir / "view.port").string()});
-  const std::string port_text = wait_endpoint(dir / "view.port", *view, 20s);
-  ASSERT_FALSE(port_text.empty()) << read_text(dir / "view.err");
+  TestProcesses procs("stylecast_view_");
+  const auto eps = procs.start_sim_and_node(take, "walker");
+  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
+  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
+  ChildProcess& view = procs.start("view", {(kBin / "stylecast").string(), "view", "--sub", eps.sim, eps.node, "--port",
+                                            "0", "--port-file", procs.file("view.port").string()});
+  const std::string port_text = wait_endpoint(procs.file("view.port"), view, 20s);
+  ASSERT_FALSE(port_text.empty()) << procs.log("view");
   const int port = std::stoi(port_text);
 
   // The outside client: 5 messages of every pose/ and prediction/ topic, decoded.
-  auto judge = start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
+  ChildProcess& judge = procs.start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
                                "ws://127.0.0.1:" + port_text, "5", "pose/", "prediction/"});
-  const auto judge_code = judge->wait_for_exit(60s);
-  ASSERT_EQ(judge_code, 0) << read_text(dir / "judge.err") << read_text(dir / "judge.out");
-  const Json got = Json::parse(read_text(dir / "judge.out"));
+  const auto judge_code = judge.wait_for_exit(60s);
+  ASSERT_EQ(judge_code, 0) << procs.log("judge") << procs.out("judge");
+  const Json got = Json::parse(procs.out("judge"));
   EXPECT_EQ(got["serverInfo"]["name"], "stylecast");
   std::map<std::string, Json> channels;
   for (const Json& c : got["channels"]) channels[c["topic"].get<std::string>()] = c;
@@ -110,18 +100,18 @@ TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvert
 
   // Ctrl-C while a client is subscribed to everything and streaming: the view closes the
   // connection properly (WebSocket close 1001, going away) and exits 0.
-  auto hold = start("hold", {"/usr/bin/env", "node", (kJudges / "foxglove_hold.mjs").string(), "ws://127.0.0.1:" + port_text});
+  ChildProcess& hold = procs.start("hold", {"/usr/bin/env", "node", (kJudges / "foxglove_hold.mjs").string(), "ws://127.0.0.1:" + port_text});
   const auto streaming_by = std::chrono::steady_clock::now() + 30s;
-  while (read_text(dir / "hold.out").find("streaming") == std::string::npos && std::chrono::steady_clock::now() < streaming_by) {
-    ASSERT_FALSE(hold->wait_for_exit(0ms).has_value()) << read_text(dir / "hold.err") << read_text(dir / "hold.out");
+  while (procs.out("hold").find("streaming") == std::string::npos && std::chrono::steady_clock::now() < streaming_by) {
+    ASSERT_FALSE(hold.wait_for_exit(0ms).has_value()) << procs.log("hold") << procs.out("hold");
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_NE(read_text(dir / "hold.out").find("streaming"), std::string::npos) << read_text(dir / "hold.err");
-  view->send_signal(SIGINT);
-  EXPECT_EQ(view->wait_for_exit(10s), 0) << read_text(dir / "view.err");
-  EXPECT_EQ(hold->wait_for_exit(10s), 0) << read_text(dir / "hold.out") << read_text(dir / "hold.err");
-  EXPECT_NE(read_text(dir / "hold.out").find("closed 1001"), std::string::npos) << read_text(dir / "hold.out");
-  EXPECT_NE(read_text(dir / "view.err").find("sent to 2 client(s)"), std::string::npos) << read_text(dir / "view.err");
+  ASSERT_NE(procs.out("hold").find("streaming"), std::string::npos) << procs.log("hold");
+  view.send_signal(SIGINT);
+  EXPECT_EQ(view.wait_for_exit(10s), 0) << procs.log("view");
+  EXPECT_EQ(hold.wait_for_exit(10s), 0) << procs.out("hold") << procs.log("hold");
+  EXPECT_NE(procs.out("hold").find("closed 1001"), std::string::npos) << procs.out("hold");
+  EXPECT_NE(procs.log("view").find("sent to 2 client(s)"), std::string::npos) << procs.log("view");
 }
 
 // The 3-D scene: npm's Foxglove client decodes /stylecast/scene with protobufjs from the schema
@@ -135,28 +125,20 @@ TEST(ViewIntegration, TheSceneDecodesInFoxglovesClientAndThePageDrawsItInHeadles
   if (!fs::exists("/usr/bin/chromium")) GTEST_SKIP() << "Debian's chromium not installed (scripts/setup)";
   ASSERT_TRUE(fs::exists(kBin / ".." / "share" / "stylecast" / "web" / "three.module.js"))
       << "three.js is not vendored into the build (npm ci --prefix web, then cmake)";
-  TempDir dir("stylecast_view_page_");
-  auto start = [&](const std::string& name, std::vector<std::string> argv) {
-    return std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
-  };
-  auto sim = start("sim", {(kBin / "stylecast-sim").string(), "--bvh", take.string(), "--subject", "walker", "--loop",
-                           "--pub", "tcp://127.0.0.1:*", "--endpoint-file", (dir / "sim.ep").string(), "-q"});
-  const std::string sim_ep = wait_endpoint(dir / "sim.ep", *sim, 20s);
-  ASSERT_FALSE(sim_ep.empty()) << read_text(dir / "sim.err");
-  auto node = start("node", {(kBin / "stylecast-node").string(), "--sub", sim_ep, "--pub", "tcp://127.0.0.1:*",
-                             "--endpoint-file", (dir / "node.ep").string(), "--model", kModel.string()});
-  const std::string node_ep = wait_endpoint(dir / "node.ep", *node, 30s);
-  ASSERT_FALSE(node_ep.empty()) << read_text(dir / "node.err");
-  auto view = start("view", {(kBin / "stylecast").string(), "view", "--sub", sim_ep, node_ep, "--port", "0",
-                             "--port-file", (dir / "view.port").string()});
-  const std::string port_text = wait_endpoint(dir / "view.port", *view, 20s);
-  ASSERT_FALSE(port_text.empty()) << read_text(dir / "view.err");
+  TestProcesses procs("stylecast_view_page_");
+  const auto eps = procs.start_sim_and_node(take, "walker");
+  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
+  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
+  ChildProcess& view = procs.start("view", {(kBin / "stylecast").string(), "view", "--sub", eps.sim, eps.node, "--port",
+                                            "0", "--port-file", procs.file("view.port").string()});
+  const std::string port_text = wait_endpoint(procs.file("view.port"), view, 20s);
+  ASSERT_FALSE(port_text.empty()) << procs.log("view");
   const int port = std::stoi(port_text);
 
-  auto judge = start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
+  ChildProcess& judge = procs.start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
                                "ws://127.0.0.1:" + port_text, "20", "/stylecast/scene"});
-  ASSERT_EQ(judge->wait_for_exit(60s), 0) << read_text(dir / "judge.err") << read_text(dir / "judge.out");
-  const Json got = Json::parse(read_text(dir / "judge.out"));
+  ASSERT_EQ(judge.wait_for_exit(60s), 0) << procs.log("judge") << procs.out("judge");
+  const Json got = Json::parse(procs.out("judge"));
   Json scene_channel;
   for (const Json& c : got["channels"])
     if (c["topic"] == "/stylecast/scene") scene_channel = c;
@@ -188,18 +170,18 @@ TEST(ViewIntegration, TheSceneDecodesInFoxglovesClientAndThePageDrawsItInHeadles
   EXPECT_EQ(three.rfind("HTTP/1.1 200", 0), 0u) << three.substr(0, 200);
   EXPECT_NE(three.find("text/javascript"), std::string::npos) << three.substr(0, 200);
 
-  auto browser = start("browser", {"/usr/bin/env", "node", (kJudges / "page_check.mjs").string(),
-                                   "http://127.0.0.1:" + port_text + "/", dir.path().string(), "walker"});
-  ASSERT_EQ(browser->wait_for_exit(60s), 0) << read_text(dir / "browser.out") << read_text(dir / "browser.err");
-  const Json page = Json::parse(read_text(dir / "browser.out"));
+  ChildProcess& browser = procs.start("browser", {"/usr/bin/env", "node", (kJudges / "page_check.mjs").string(),
+                                   "http://127.0.0.1:" + port_text + "/", procs.dir.path().string(), "walker"});
+  ASSERT_EQ(browser.wait_for_exit(60s), 0) << procs.out("browser") << procs.log("browser");
+  const Json page = Json::parse(procs.out("browser"));
   EXPECT_TRUE(page["errors"].empty()) << page.dump();
   EXPECT_NE(page["view"]["subjects"]["walker"]["label"].get<std::string>().find("walker"), std::string::npos) << page.dump();
   // Not blank: the skeletons, the grid and the labels; not constant: the person walks.
   EXPECT_GT(page["pixels"]["unlike_background"].get<double>(), 0.01) << page.dump();
   EXPECT_GT(page["pixels"]["distinct_colours"].get<int>(), 20) << page.dump();
   EXPECT_GT(page["pixels"]["changed"].get<double>(), 0.001) << page.dump();
-  view->send_signal(SIGINT);
-  EXPECT_EQ(view->wait_for_exit(10s), 0) << read_text(dir / "view.err");
+  view.send_signal(SIGINT);
+  EXPECT_EQ(view.wait_for_exit(10s), 0) << procs.log("view");
 }
 
 }  // namespace

@@ -117,7 +117,7 @@ struct SubjectState {
   std::string rejected_skeleton_key;       ///< publisher/sequence of that rejection
   // Poses
   std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) accepted poses (model's skeleton)
-  Eigen::VectorXd last_pose;           ///< the newest accepted pose on the subject's skeleton (gap bridging)
+  Eigen::VectorXd last_pose;           ///< retargeted subjects: the newest accepted pose on their skeleton (gap bridging)
   std::unique_ptr<PredictorState> policy;
   std::optional<std::uint64_t> last_frame_index;
   std::uint64_t first_frame_index = 0;  ///< first accepted (0: none yet)
