@@ -165,6 +165,7 @@ void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
   s.frames_since_style_encode = 0;
   if (s.style.source == StyleSource::kHistory) s.style.b.resize(0);
   s.style_epoch = -1;
+  s.style_clip_due = false;
   if (had) {
     ++s.history_resets;
     notice(s, "history_reset", "history reset: " + why, Notice::Level::kWarning);
@@ -341,6 +342,7 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
   s.last_receive = now;
   ++s.frames_in;
   accept_pose(s, *pose);
+  take_history_style_clip(s);
 }
 
 void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
@@ -442,6 +444,7 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
     next.name = msg.preset;
   }
   s.style = std::move(next);
+  s.style_clip_due = false;  // a clear takes a clip of its own (refresh_history_style)
   s.adapting = StyleInUse{};  // a newer request supersedes an adaptation in flight
   s.adapting_key.clear();
   s.frames_since_style_encode = 0;
@@ -449,21 +452,33 @@ void SubjectTracker::apply_style(SubjectState& s, const StyleInput& msg) {
                          (s.style.name.empty() ? "" : " '" + s.style.name + "'") + " (" + where + ")");
 }
 
-void SubjectTracker::refresh_history_style(SubjectState& s) {
-  if (s.style.source != StyleSource::kHistory) return;
+// The clip a HISTORY b is encoded from: the subject's last demo_length frames at the first
+// frame of each refresh period, taken here as the frames arrive, so that b depends on the frame
+// indices alone and not on when the loop gets round to the window (a node that fell behind
+// encodes the same clip, later): two nodes on one stream publish the same windows.
+void SubjectTracker::take_history_style_clip(SubjectState& s) {
+  if (s.style.source != StyleSource::kHistory || !s.last_frame_index) return;
   const auto epoch = static_cast<std::int64_t>((*s.last_frame_index + s.style_phase) /
                                                static_cast<std::uint64_t>(options_.history_style_refresh));
-  const bool stale = s.style.b.size() == 0 || epoch != s.style_epoch;
-  if (!stale) return;
-  s.style_epoch = epoch;
+  if (epoch == s.style_epoch && (s.style_clip_due || s.style.b.size() != 0)) return;
   const std::size_t n = std::min<std::size_t>(s.recent.size(), static_cast<std::size_t>(predictor_.demo_length()));
-  if (n < 2) {
-    s.style.b = Eigen::VectorXf::Zero(predictor_.latent());
-    return;  // encoded again next window
+  if (n < 2) return;  // taken at the next frame
+  s.style_clip.resize(static_cast<Eigen::Index>(n), s.recent.back().size());
+  for (std::size_t i = 0; i < n; ++i)
+    s.style_clip.row(static_cast<Eigen::Index>(i)) = s.recent[s.recent.size() - n + i].transpose();
+  s.style_clip_due = true;
+  s.style_epoch = epoch;
+}
+
+void SubjectTracker::refresh_history_style(SubjectState& s) {
+  if (s.style.source != StyleSource::kHistory) return;
+  if (!s.style_clip_due && s.style.b.size() == 0) take_history_style_clip(s);  // none since a reset or a clear
+  if (!s.style_clip_due) {
+    if (s.style.b.size() == 0) s.style.b = Eigen::VectorXf::Zero(predictor_.latent());  // < 2 frames yet
+    return;
   }
-  PoseSequence clip(static_cast<Eigen::Index>(n), s.recent.back().size());
-  for (std::size_t i = 0; i < n; ++i) clip.row(static_cast<Eigen::Index>(i)) = s.recent[s.recent.size() - n + i].transpose();
-  s.style.b = predictor_.encode_behavior(clip);
+  s.style_clip_due = false;
+  s.style.b = predictor_.encode_behavior(s.style_clip);
   s.frames_since_style_encode = 0;
 }
 

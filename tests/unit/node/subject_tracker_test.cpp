@@ -2,6 +2,7 @@
 // style switches, timeouts, and that one subject's bad input leaves the others alone.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <set>
 
 #include "fake_predictor.hpp"
@@ -117,6 +118,32 @@ TEST_F(TrackerTest, FallingBehindComputesOnlyTheNewestWindowAndCountsSkipped) {
   ASSERT_EQ(w.size(), 1u);
   EXPECT_EQ(w[0].window.first_frame_index(), 6u);
   EXPECT_EQ(sut.find("S1")->windows_skipped, 4u);
+}
+
+TEST_F(TrackerTest, TheHistoryStyleDependsOnTheFramesNotOnWhenTheWindowsAreComputed) {
+  // Two trackers on one stream: one computes after every frame, one (fallen behind) after
+  // every third. Where both computed a window, the HISTORY b and so the window are the same,
+  // though the refresh boundaries fall between the laggard's computations.
+  TrackerOptions o = options();
+  o.stride = 1;
+  o.history_style_refresh = 5;
+  WireTracker prompt(predictor, o), laggard(predictor, o);
+  prompt.on_skeleton(skeleton_msg("S1"), t0);
+  laggard.on_skeleton(skeleton_msg("S1"), t0);
+  std::map<std::uint64_t, double> prompt_root_x;
+  int compared = 0;
+  for (std::uint64_t f = 1; f <= 40; ++f) {
+    feed(prompt, "S1", f, f);
+    feed(laggard, "S1", f, f);
+    for (const auto& w : prompt.compute_due()) prompt_root_x[w.window.first_frame_index()] = w.window.frames().root_positions(0);
+    if (f % 3 != 0) continue;
+    for (const auto& w : laggard.compute_due()) {
+      ASSERT_EQ(prompt_root_x.count(w.window.first_frame_index()), 1u);
+      EXPECT_DOUBLE_EQ(w.window.frames().root_positions(0), prompt_root_x[w.window.first_frame_index()]) << "frame " << f;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 13);
 }
 
 TEST_F(TrackerTest, DuplicateAndOutOfOrderFramesAreDroppedAndCounted) {

@@ -29,8 +29,9 @@
 //  - HISTORY style: b is encoded from the subject's own last demo_length frames, refreshed
 //    when (frame_index + phase) crosses a multiple of history_style_refresh, phase a hash of
 //    the subject id: deterministic (two nodes on one stream agree) and staggered across
-//    subjects (no burst of encodings on one frame). Encoded at once when a window is due
-//    without one.
+//    subjects (no burst of encodings on one frame). The clip is taken as that frame arrives
+//    and encoded when the next window is computed, so a node that falls behind encodes the
+//    same frames. Encoded at once when a window is due without one.
 //  - Windows: after stride accepted frames (bridged frames count) a window is due; when
 //    several fell due since the last computed one, only the newest is computed and the rest
 //    are counted as skipped.
@@ -137,7 +138,9 @@ struct SubjectState {
   StyleInUse adapting;  ///< the demonstration being adapted to (request_sequence 0: none)
   std::string adapting_key;  ///< its publisher/sequence
   long frames_since_style_encode = 0;
-  std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY encoding
+  std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY clip taken
+  kinematics::PoseSequence style_clip;  ///< that clip, on the model's skeleton
+  bool style_clip_due = false;    ///< taken and not yet encoded
   std::uint64_t style_phase = 0;
   // Windows
   int frames_since_window = 0;
@@ -265,6 +268,7 @@ class SubjectTracker {
   void accept_pose(SubjectState& s, const Eigen::VectorXd& pose);
   void apply_style(SubjectState& s, const StyleInput& input);
   void refresh_history_style(SubjectState& s);
+  void take_history_style_clip(SubjectState& s);
   /// Switches the subjects whose adaptation finished (compute_due, at a window boundary).
   void apply_adaptations();
 
