@@ -251,7 +251,7 @@ ParsedArgs parse_args(int argc, char** argv) {
     app.add_option(flag, value, help)->check(stylecast::cli::number());
   };
   number_option("--window", window, "m: frames per published window (default: the model's window)");
-  number_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m)");
+  number_option("--horizon", horizon, "N: frames per window by rolling out, >= m (default m); in the model's frames: a stream at another rate is resampled and gets windows of the same span at its own rate");
   number_option("--stride", stride, "K: a window every K frames per subject; 1 = every frame (default m)");
   app.add_option("--subjects", subjects, "Serve only these subjects (default: every subject heard)")
       ->type_name("NAME ...");

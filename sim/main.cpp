@@ -91,6 +91,14 @@ int main(int argc, char** argv) {
                  "H3.6M replay rate: 25 (even frames, the benchmark's) or 50 (every frame)")
       ->check(CLI::IsMember({25, 50}))
       ->capture_default_str();
+  std::string bvh_up = "y";
+  app.add_option("--up", bvh_up, "The BVH files' up axis, sent in their skeleton (BVH files do not say)")
+      ->check(CLI::IsMember({"y", "z"}))
+      ->capture_default_str();
+  app.add_option("--units", options.clip_options.bvh_length_unit,
+                 "The BVH files' length unit, sent in their skeleton (BVH files do not say)")
+      ->check(CLI::IsMember({"mm", "cm", "m", "in"}))
+      ->capture_default_str();
   app.add_option("--scenario", scenario_file, "YAML scenario: subjects and timed style events (docs/scenario.md)")
       ->type_name("FILE.yaml");
   app.add_option("--subject", subject_name, "Name of the subject (only with one --bvh/--h36m input); default: file stem")
@@ -165,6 +173,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return stylecast::cli::report(app, e, "stylecast-sim");
   }
+  options.clip_options.bvh_up_axis = bvh_up == "z" ? 2 : 1;
 
   try {
     if (curve_key.empty() != curve_server_key.empty()) {

@@ -31,6 +31,10 @@ std::shared_ptr<const LoadedTake> load_take_file(const std::filesystem::path& pa
     read.text_layout_hint = "a .bvh take (only H3.6M's 99-value pose text replays)";
   }
   take->clip = data::read_motion(path, read).clip;
+  if (data::motion_format(path) != data::MotionFormat::kPoseText) {
+    take->clip.skeleton.up_axis = options.bvh_up_axis;
+    take->clip.skeleton.length_unit = options.bvh_length_unit;
+  }
   take->layout = transport::PoseLayout::of(take->clip.skeleton);
   return take;
 }

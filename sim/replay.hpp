@@ -19,6 +19,10 @@ namespace stylecast::sim {
 /// How the H3.6M text files are read: at the benchmark's 25 fps (even frames) or as stored (50).
 struct ClipOptions {
   int h36m_fps = 25;
+  /// What BVH files do not say, sent in their Skeleton message: the up axis (1: Y, 2: Z) and
+  /// the length unit ("mm", "cm", "m", "in"). A node on another skeleton retargets by them.
+  int bvh_up_axis = 1;
+  std::string bvh_length_unit = "cm";
 };
 
 /// A loaded take with what the stream needs of it, computed once.

@@ -110,6 +110,12 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
   stylecast_integration_test(test_node_integration node/node_integration_test.cpp TIMEOUT 120
     LIBS stylecast_transport stylecast_motion nlohmann_json::nlohmann_json
     RUNS stylecast stylecast-node stylecast-sim)  # stylecast: proxy
+  # Outside judge of live retargeting and resampling: the Blender rig at 60 fps streamed through
+  # the node beside the original take, both scored live by stylecast topic score.
+  add_test(NAME blender_rig_stream
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/blender_rig_stream.sh
+                   ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${STYLECAST_DATA_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/blender_rig_stream)
+  set_tests_properties(blender_rig_stream PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 300)
 endif()
 
 # stylecast launch: small launch files of sh/sleep processes (exit codes, signals, nothing left

@@ -152,26 +152,41 @@ std::vector<std::string> JointMap::unmapped(const Skeleton& target) const {
   return out;
 }
 
+Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t) {
+  Eigen::VectorXd out(from.size());
+  out.head<3>() = (1 - t) * from.head<3>() + t * to.head<3>();
+  for (Eigen::Index i = 3; i + 3 <= from.size(); i += 3) {
+    const Eigen::Quaterniond a = expmap_to_quaternion(from.segment<3>(i));
+    const Eigen::Quaterniond b = expmap_to_quaternion(to.segment<3>(i));
+    out.segment<3>(i) = quaternion_to_expmap(a.slerp(t, b));  // Eigen's slerp: the short way
+  }
+  return out;
+}
+
+PoseSequence sample_poses(const PoseSequence& poses, double frame_time_s, double first_s, double step_s, Eigen::Index n) {
+  if (!(frame_time_s > 0) || !(step_s > 0)) throw std::invalid_argument("sample_poses: frame times must be positive");
+  if (poses.rows() == 0) throw std::invalid_argument("sample_poses: no frames to sample from");
+  PoseSequence out(std::max<Eigen::Index>(n, 0), poses.cols());
+  const Eigen::Index last = poses.rows() - 1;
+  for (Eigen::Index k = 0; k < out.rows(); ++k) {
+    const double u = std::clamp((first_s + static_cast<double>(k) * step_s) / frame_time_s, 0.0, static_cast<double>(last));
+    const auto i = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(u + 1e-9)), last);
+    const Eigen::Index j = std::min<Eigen::Index>(i + 1, last);
+    const double a = std::clamp(u - static_cast<double>(i), 0.0, 1.0);
+    if (a == 0.0 || i == j)
+      out.row(k) = poses.row(i);
+    else
+      out.row(k) = interpolate_pose(poses.row(i).transpose(), poses.row(j).transpose(), a).transpose();
+  }
+  return out;
+}
+
 PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, double to_frame_time_s) {
   if (!(from_frame_time_s > 0) || !(to_frame_time_s > 0)) throw std::invalid_argument("resample: frame times must be positive");
   if (poses.rows() == 0) return poses;
-  const double span = (poses.rows() - 1) * from_frame_time_s;
+  const double span = static_cast<double>(poses.rows() - 1) * from_frame_time_s;
   const auto n = static_cast<Eigen::Index>(std::floor(span / to_frame_time_s + 1e-9)) + 1;
-  const Eigen::Index joints = (poses.cols() - 3) / 3;
-  PoseSequence out(n, poses.cols());
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const double u = k * to_frame_time_s / from_frame_time_s;
-    const auto i = std::min<Eigen::Index>(static_cast<Eigen::Index>(std::floor(u + 1e-9)), poses.rows() - 1);
-    const Eigen::Index j = std::min<Eigen::Index>(i + 1, poses.rows() - 1);
-    const double a = std::clamp(u - i, 0.0, 1.0);
-    out.row(k).head<3>() = (1 - a) * poses.row(i).head<3>() + a * poses.row(j).head<3>();
-    for (Eigen::Index r = 0; r < joints; ++r) {
-      const Eigen::Quaterniond qi = expmap_to_quaternion(poses.row(i).segment<3>(3 + 3 * r).transpose());
-      const Eigen::Quaterniond qj = expmap_to_quaternion(poses.row(j).segment<3>(3 + 3 * r).transpose());
-      out.row(k).segment<3>(3 + 3 * r) = quaternion_to_expmap(qi.slerp(a, qj)).transpose();  // Eigen's slerp: the short way
-    }
-  }
-  return out;
+  return sample_poses(poses, from_frame_time_s, 0.0, to_frame_time_s, n);
 }
 
 bool same_body(const Skeleton& a, const Skeleton& b) {

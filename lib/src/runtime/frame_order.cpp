@@ -1,7 +1,5 @@
 #include "stylecast/runtime/frame_order.hpp"
 
-#include "stylecast/kinematics/rotation.hpp"
-
 namespace stylecast::runtime {
 
 FrameOrder order_of_frame(const std::optional<AcceptedFrame>& last, std::uint64_t frame_index,
@@ -24,17 +22,6 @@ FrameOrder order_of_frame(const std::optional<AcceptedFrame>& last, std::uint64_
   if (missing == 0) return {FrameVerdict::kNext, 0};
   const bool bridged = missing <= static_cast<std::uint64_t>(rules.max_bridge_frames) && can_bridge;
   return {bridged ? FrameVerdict::kBridged : FrameVerdict::kGapReset, missing};
-}
-
-Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t) {
-  Eigen::VectorXd out = from;
-  out.head<3>() = (1 - t) * from.head<3>() + t * to.head<3>();
-  for (Eigen::Index i = 3; i + 3 <= from.size(); i += 3) {
-    const Eigen::Quaterniond a = kinematics::expmap_to_quaternion(from.segment<3>(i));
-    const Eigen::Quaterniond b = kinematics::expmap_to_quaternion(to.segment<3>(i));
-    out.segment<3>(i) = kinematics::quaternion_to_expmap(a.slerp(t, b));
-  }
-  return out;
 }
 
 }  // namespace stylecast::runtime

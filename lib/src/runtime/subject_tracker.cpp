@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/fnv1a.hpp"
+#include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/kinematics/rotation.hpp"
 
 namespace stylecast::runtime {
@@ -34,6 +36,13 @@ SubjectTracker::SubjectTracker(const Predictor& predictor, TrackerOptions option
   stride_ = options_.stride > 0 ? options_.stride : m;
   horizon_ = std::max(m, options_.horizon);
   keep_frames_ = static_cast<std::size_t>(std::max(predictor_.history(), predictor_.demo_length()));
+  // A cut in a resampled stream: the root moving further in one stream frame than the body
+  // reaches from it at rest (about 1 m for a person: 60 m/s at 60 fps), in the model's unit.
+  const kinematics::Skeleton& body = predictor_.skeleton();
+  const kinematics::JointPositions rest =
+      kinematics::forward_kinematics(body, Eigen::VectorXd::Zero(kinematics::pose_dim(body.joint_count())));
+  const double reach = rest.rows() > 1 ? (rest.rowwise() - rest.row(0)).rowwise().norm().maxCoeff() : 0.0;
+  cut_distance_ = reach > 0 ? reach : std::numeric_limits<double>::infinity();
   if (options_.max_bridge_frames < 0) throw std::invalid_argument("max_bridge_frames must be >= 0");
   if (options_.history_style_refresh < 1) throw std::invalid_argument("history_style_refresh must be >= 1");
   if (options_.max_subjects < 1) throw std::invalid_argument("max_subjects must be >= 1");
@@ -166,6 +175,7 @@ void SubjectTracker::reset_history(SubjectState& s, const std::string& why) {
   if (s.style.source == StyleSource::kHistory) s.style.b.resize(0);
   s.style_epoch = -1;
   s.style_clip_due = false;
+  s.stream_frames = s.model_frames = s.phase_stream_frames = s.phase_model_frames = 0;
   if (had) {
     ++s.history_resets;
     notice(s, "history_reset", "history reset: " + why, Notice::Level::kWarning);
@@ -221,9 +231,15 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
       problem = std::string(e.what()) + "; and it cannot be retargeted: " + r.what();
     }
   }
+  // Another frame rate is resampled to the model's (accept_pose), within bounds that keep the
+  // work per stream frame small: up to 16 stream frames per model frame, or 4 model frames per
+  // stream frame.
   const double ft = msg.frame_time_s, mft = predictor_.frame_time_s();
-  if (problem.empty() && std::abs(ft - mft) > 0.02 * mft)
-    problem = source + ": frame time " + std::to_string(ft) + " s, the model runs at " + std::to_string(mft) + " s";
+  if (problem.empty() && !(ft >= mft / 16 && ft <= 4 * mft))
+    problem = source + ": frame time " + std::to_string(ft) + " s; the node resamples streams of " +
+              std::to_string(mft / 16) + " to " + std::to_string(4 * mft) + " s a frame (the model's: " +
+              std::to_string(mft) + " s)";
+  const double stream_frame_time = std::abs(ft - mft) > 1e-3 * mft ? ft : 0.0;
   if (!problem.empty()) {
     s.rejected_skeleton_id = msg.stable_id;
     s.rejected_skeleton_key = key;
@@ -231,7 +247,7 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
     return;
   }
-  const bool changed = !s.skeleton || s.skeleton_id != msg.stable_id;
+  const bool changed = !s.skeleton || s.skeleton_id != msg.stable_id || s.stream_frame_time_s != stream_frame_time;
   s.skeleton_publisher = msg.origin.publisher;
   s.skeleton_sequence = msg.origin.sequence;
   if (changed) {
@@ -243,11 +259,17 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     s.rejected_skeleton_key.clear();
     s.to_model = to_model;
     s.to_subject = to_subject;
+    s.stream_frame_time_s = stream_frame_time;
     notice(s, "skeleton", "skeleton " + hex_id(s.skeleton_id) + " accepted (" + std::to_string(s.joint_count) +
                               " joints)");
     if (to_model)
       notice(s, "retargeted", source + ": retargeted onto the model's skeleton: " +
                                   to_model->map().describe(*s.skeleton, predictor_.skeleton()));
+    if (stream_frame_time > 0) {
+      char rates[96];
+      std::snprintf(rates, sizeof rates, "%.4g fps resampled to the model's %.4g fps", 1.0 / ft, 1.0 / mft);
+      notice(s, "resampled", source + ": " + rates + "; windows at the stream's rate");
+    }
   }
   if (!s.pending_poses.empty())
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
@@ -320,9 +342,10 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
                            std::to_string(last->frame_index) + ")");
       break;
     case FrameVerdict::kBridged: {
-      const Eigen::VectorXd from = s.to_model ? s.last_pose : s.recent.back();  // on the subject's skeleton
+      // As the frames came: on the subject's skeleton, at the stream's rate.
+      const Eigen::VectorXd from = s.to_model || s.stream_frame_time_s > 0 ? s.last_pose : s.recent.back();
       for (std::uint64_t k = 1; k <= order.missing; ++k)
-        accept_pose(s, interpolate_pose(from, *pose, static_cast<double>(k) / static_cast<double>(order.missing + 1)));
+        accept_pose(s, kinematics::interpolate_pose(from, *pose, static_cast<double>(k) / static_cast<double>(order.missing + 1)));
       ++s.gaps_bridged;
       s.frames_bridged += order.missing;
       notice(s, "gap_bridged", where + ": gap of " + std::to_string(order.missing) + " frame(s) bridged");
@@ -346,20 +369,60 @@ void SubjectTracker::on_pose(const PoseInput& msg, Clock::time_point now) {
 }
 
 void SubjectTracker::accept_pose(SubjectState& s, const Eigen::VectorXd& pose) {
-  // On the model's skeleton: the subject's own pose as it is (the common path, no copy more).
-  if (s.to_model) {
-    s.last_pose = pose;
-    s.recent.push_back(s.to_model->apply_pose(pose));
+  if (s.to_model || s.stream_frame_time_s > 0) s.last_pose = pose;
+  if (s.stream_frame_time_s == 0) {
+    // On the model's skeleton: the subject's own pose as it is (the common path, one copy).
+    observe_model_frame(s, s.to_model ? s.to_model->apply_pose(pose) : pose);
   } else {
-    s.recent.push_back(pose);
+    // Another frame rate: the model's frames that fall after the previous stream frame and up
+    // to this one, interpolated between the two. Frames are placed by their index (frame k at
+    // k frame times), so the arrival jitter of a network does not move them.
+    Eigen::VectorXd on_model = s.to_model ? s.to_model->apply_pose(pose) : pose;
+    const int ti = kinematics::translation_index();
+    if (s.stream_frames > 0 && (on_model.segment<3>(ti) - s.last_model_pose.segment<3>(ti)).norm() > cut_distance_) {
+      // A cut (a take starting over, a tracker that lost and found the body): a frame made up
+      // between the two would be nowhere. The model's frames start again from this one.
+      s.phase_stream_frames = s.stream_frames;
+      s.phase_model_frames = s.model_frames;
+    }
+    const double ft = s.stream_frame_time_s, mft = predictor_.frame_time_s();
+    const double t = static_cast<double>(s.stream_frames - s.phase_stream_frames) * ft;
+    for (double tk = static_cast<double>(s.model_frames - s.phase_model_frames) * mft; tk <= t + 1e-6 * mft;
+         tk = static_cast<double>(s.model_frames - s.phase_model_frames) * mft) {
+      if (s.stream_frames == s.phase_stream_frames)
+        observe_model_frame(s, on_model);
+      else
+        observe_model_frame(s, kinematics::interpolate_pose(s.last_model_pose, on_model,
+                                                            std::clamp((tk - (t - ft)) / ft, 0.0, 1.0)));
+      ++s.model_frames;
+    }
+    s.last_model_pose = std::move(on_model);
+    ++s.stream_frames;
   }
-  predictor_.observe(*s.policy, s.recent.back());
-  while (s.recent.size() > keep_frames_) s.recent.pop_front();
-  ++s.frames_since_style_encode;
   if (++s.frames_since_window >= stride_) {
     s.frames_since_window = 0;
     ++s.windows_due;
   }
+}
+
+void SubjectTracker::observe_model_frame(SubjectState& s, Eigen::VectorXd pose) {
+  s.recent.push_back(std::move(pose));
+  predictor_.observe(*s.policy, s.recent.back());
+  while (s.recent.size() > keep_frames_) s.recent.pop_front();
+  ++s.frames_since_style_encode;
+}
+
+PoseSequence SubjectTracker::at_stream_rate(const SubjectState& s, const PoseSequence& rollout) const {
+  // Rollout frame k (1..H) is k model frames after the newest model frame; the newest stream
+  // frame is `offset` later than that (0 <= offset < a model frame).
+  const double ft = s.stream_frame_time_s, mft = predictor_.frame_time_s();
+  PoseSequence from_newest(rollout.rows() + 1, rollout.cols());
+  from_newest.row(0) = s.recent.back().transpose();
+  from_newest.bottomRows(rollout.rows()) = rollout;
+  const double offset = static_cast<double>(s.stream_frames - 1 - s.phase_stream_frames) * ft -
+                        static_cast<double>(s.model_frames - 1 - s.phase_model_frames) * mft;
+  const auto n = static_cast<Eigen::Index>(std::floor((static_cast<double>(rollout.rows()) * mft - offset) / ft + 1e-6));
+  return kinematics::sample_poses(from_newest, mft, offset + ft, ft, n);
 }
 
 void SubjectTracker::on_style(const StyleInput& msg, Clock::time_point now) {
@@ -560,9 +623,10 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
       ComputedWindow w;
       w.subject = s.id;
       w.skeleton = &*s.skeleton;
+      if (s.stream_frame_time_s > 0) poses = at_stream_rate(s, poses);
       w.poses = s.to_subject ? s.to_subject->apply_poses(poses) : std::move(poses);
       w.first_frame_index = *s.last_frame_index + 1;
-      w.frame_time_s = predictor_.frame_time_s();
+      w.frame_time_s = s.stream_frame_time_s > 0 ? s.stream_frame_time_s : predictor_.frame_time_s();
       w.capture_time = s.last_capture_time;
       w.model_id = predictor_.model_id();
       w.style = s.style;

@@ -152,6 +152,15 @@ TEST(Retarget, ASkeletonThatCannotPlaceTheBodyIsRefusedNamingTheMissingJoints) {
   EXPECT_THROW(match_joints(arm, target, {{"Hips", "Pelvis"}}), InputError);  // no such source joint
 }
 
+TEST(InterpolatePose, SlerpsRotationsAndLerpsTheRoot) {
+  Eigen::VectorXd a = Eigen::VectorXd::Zero(6), b = Eigen::VectorXd::Zero(6);
+  b[0] = 2.0;
+  b[4] = 1.0;  // 1 rad about y
+  const Eigen::VectorXd mid = interpolate_pose(a, b, 0.5);
+  EXPECT_NEAR(mid[0], 1.0, 1e-12);
+  EXPECT_NEAR(mid[4], 0.5, 1e-9);
+}
+
 TEST(Resample, SixtyFramesASecondBecomeThirtyAndBackAlongTheSameMotion) {
   // A turn about Z at 1 rad/s and a walk at 1 m/s, sampled at 60 fps for 1 s (61 frames).
   PoseSequence at60(61, pose_dim(1));
@@ -172,6 +181,23 @@ TEST(Resample, SixtyFramesASecondBecomeThirtyAndBackAlongTheSameMotion) {
   // 50 -> 30 fps (H3.6M's rate to the locomotion model's): 1 s of 51 frames gives 31.
   EXPECT_EQ(resample(PoseSequence::Zero(51, pose_dim(2)), 1 / 50.0, 1 / 30.0).rows(), 31);
   EXPECT_THROW(resample(at60, 0.0, 1 / 30.0), std::invalid_argument);
+}
+
+TEST(SamplePoses, AtAnyOffsetAndStepAndHeldAtTheEnds) {
+  // A walk at 1 m/s with a turn at 1 rad/s, 30 fps for 1 s; sampled at 120 fps from 10 ms on.
+  PoseSequence at30(31, pose_dim(1));
+  for (int f = 0; f < 31; ++f) at30.row(f) << f / 30.0, 0, 0, 0, 0, f / 30.0;
+  const PoseSequence s = sample_poses(at30, 1 / 30.0, 0.01, 1 / 120.0, 125);
+  ASSERT_EQ(s.rows(), 125);
+  for (int k = 0; k < 125; ++k) {
+    const double t = std::min(0.01 + k / 120.0, 1.0);  // past 1 s: the last frame
+    EXPECT_NEAR(s(k, 0), t, 1e-12) << k;
+    EXPECT_NEAR(s(k, 5), t, 1e-9) << k;
+  }
+  EXPECT_NEAR(sample_poses(at30, 1 / 30.0, -0.5, 0.1, 1)(0, 0), 0.0, 1e-12);  // before the start: the first
+  EXPECT_EQ(sample_poses(at30, 1 / 30.0, 0, 0.1, 0).rows(), 0);
+  EXPECT_THROW(sample_poses(at30, 1 / 30.0, 0, 0.0, 3), std::invalid_argument);
+  EXPECT_THROW(sample_poses(PoseSequence(0, pose_dim(1)), 1 / 30.0, 0, 0.1, 3), std::invalid_argument);
 }
 
 }  // namespace

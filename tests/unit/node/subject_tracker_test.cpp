@@ -16,12 +16,13 @@ namespace {
 using test::fake_skeleton;
 using test::FakePredictor;
 using test::FakeState;
+using test::PublishedWindow;
 using test::WireTracker;
 using namespace std::chrono_literals;
 
 msgs::Skeleton skeleton_msg(const std::string& subject, std::uint64_t seq = 1,
-                            const kinematics::Skeleton& s = fake_skeleton()) {
-  msgs::Skeleton m = transport::skeleton_to_msg(s, 1.0 / 30.0);
+                            const kinematics::Skeleton& s = fake_skeleton(), double frame_time_s = 1.0 / 30.0) {
+  msgs::Skeleton m = transport::skeleton_to_msg(s, frame_time_s);
   m.mutable_header()->set_publisher_id("sim");
   m.mutable_header()->set_sequence(seq);
   m.mutable_header()->set_subject_id(subject);
@@ -144,6 +145,89 @@ TEST_F(TrackerTest, TheHistoryStyleDependsOnTheFramesNotOnWhenTheWindowsAreCompu
     }
   }
   EXPECT_EQ(compared, 13);
+}
+
+// A stream at `fps` whose root walks at 1 unit/s: frame f at x = f / fps. The model (the fake
+// predictor) runs at 30 fps.
+struct ResampledStream {
+  explicit ResampledStream(double fps_, TrackerTest& t) : fps(fps_), test(t), sut(t.predictor, options(t)) {
+    sut.on_skeleton(skeleton_msg("S1", 1, fake_skeleton(), 1.0 / fps), t.t0);
+  }
+  static TrackerOptions options(TrackerTest& t) {
+    TrackerOptions o = t.options();
+    o.stride = 1;
+    o.horizon = 6;  // 0.2 s at the model's 30 fps
+    return o;
+  }
+  void frame(std::uint64_t f) { sut.on_pose(pose_msg("S1", f, f, static_cast<double>(f) / fps), test.t0); }
+  const std::vector<Eigen::VectorXd>& observed() { return static_cast<const FakeState&>(*sut.find("S1")->policy).frames; }
+  double fps;
+  TrackerTest& test;
+  WireTracker sut;
+};
+
+TEST_F(TrackerTest, AStreamAtAnotherRateIsResampledToTheModelsAndItsWindowsComeBackAtItsOwn) {
+  for (const double fps : {120.0, 60.0, 50.0, 25.0}) {
+    SCOPED_TRACE(fps);
+    ResampledStream stream(fps, *this);
+    const auto notices = stream.sut.take_notices();
+    EXPECT_TRUE(std::any_of(notices.begin(), notices.end(), [](const Notice& n) { return n.key == "resampled"; }));
+    // 2 s of the stream: the model saw its own 30 fps, frame k at x = k / 30 (interpolated).
+    const auto frames = static_cast<std::uint64_t>(2 * fps);
+    std::vector<PublishedWindow> windows;
+    for (std::uint64_t f = 1; f <= frames; ++f) {
+      stream.frame(f);
+      if (f == frames) windows = stream.sut.compute_due();
+    }
+    const auto& seen = stream.observed();
+    const double span = static_cast<double>(frames - 1) / fps;
+    ASSERT_EQ(seen.size(), static_cast<std::size_t>(std::floor(span * 30 + 1e-6)) + 1);
+    for (std::size_t k = 0; k < seen.size(); ++k) EXPECT_NEAR(seen[k][0], 1.0 / fps + k / 30.0, 1e-9) << k;
+    // The window: at the stream's frame time, from the frame after the newest, over the 0.2 s
+    // the model rolled out; the fake rollout moves x by b per model frame from the newest.
+    ASSERT_EQ(windows.size(), 1u);
+    const msgs::PoseClip& w = windows[0].window.frames();
+    EXPECT_EQ(windows[0].window.first_frame_index(), frames + 1);
+    EXPECT_DOUBLE_EQ(w.frame_time_s(), 1.0 / fps);
+    const double newest_model_t = static_cast<double>(seen.size() - 1) / 30.0;
+    const double offset = span - newest_model_t;
+    ASSERT_EQ(w.frame_count(), static_cast<std::uint32_t>(std::floor((0.2 - offset) * fps + 1e-6)));
+    const double b = stream.sut.find("S1")->style.b[0];
+    for (std::uint32_t j = 0; j < w.frame_count(); ++j)
+      EXPECT_NEAR(w.root_positions(3 * j), seen.back()[0] + b * (offset + (j + 1) / fps) * 30, 1e-6) << j;
+  }
+}
+
+TEST_F(TrackerTest, AResampledStreamIsNotInterpolatedAcrossACut) {
+  // 60 fps: x = f / 60 for 41 frames, then the take starts over 100 units back (the fake body
+  // reaches 10 from its root): the model's next frame is the first of the new take itself,
+  // none made up between, and its frames go on from there (one per two stream frames).
+  ResampledStream stream(60.0, *this);
+  for (std::uint64_t f = 1; f <= 41; ++f) stream.frame(f);
+  const std::size_t before = stream.observed().size();
+  EXPECT_EQ(before, 21u);
+  for (std::uint64_t f = 42; f <= 47; ++f) stream.sut.on_pose(pose_msg("S1", f, f, -100.0 + f / 60.0), t0);
+  const auto& seen = stream.observed();
+  ASSERT_EQ(seen.size(), before + 3);  // frames 42, 44, 46
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(seen[before + k][0], -100.0 + (42 + 2 * k) / 60.0, 1e-9) << k;
+  // The window after frame 47 starts from frame 46, the newest model frame: offset one stream frame.
+  const auto windows = stream.sut.compute_due();
+  ASSERT_EQ(windows.size(), 1u);
+  EXPECT_EQ(windows[0].window.first_frame_index(), 48u);
+  EXPECT_EQ(windows[0].window.frames().frame_count(), 11u);  // (0.2 s - 1/60 s) at 60 fps
+}
+
+TEST_F(TrackerTest, AFrameRateTheNodeCannotResampleIsRefusedNamingIt) {
+  WireTracker sut(predictor, options());
+  sut.on_skeleton(skeleton_msg("S1", 1, fake_skeleton(), 1.0 / 1000), t0);  // 1 kHz: > 16 per model frame
+  const SubjectState& s = *sut.find("S1");
+  EXPECT_FALSE(s.skeleton);
+  ASSERT_EQ(count(s, msgs::REJECT_REASON_SKELETON_MISMATCH), 1u);
+  const std::string& why = s.rejected.at(RejectReason::kSkeletonMismatch).last_message;
+  EXPECT_NE(why.find("skeleton/S1: frame time 0.001"), std::string::npos) << why;
+  feed(sut, "S1", 1, 3);  // and its frames with it
+  EXPECT_EQ(count(s, msgs::REJECT_REASON_SKELETON_MISMATCH), 4u);
+  EXPECT_TRUE(sut.compute_due().empty());
 }
 
 TEST_F(TrackerTest, DuplicateAndOutOfOrderFramesAreDroppedAndCounted) {
@@ -476,15 +560,6 @@ TEST_F(TrackerTest, AnotherShardsSubjectsAreUnservedUntilTheirNodeIsHeardAndAfte
   // Subjects not seen within the subject timeout are forgotten, and so no longer reported.
   sut.expire(t0 + 1500ms);
   EXPECT_EQ(sut.status(t0 + 1500ms).unserved_subject_count(), 0u);
-}
-
-TEST(InterpolatePose, SlerpsRotationsAndLerpsTheRoot) {
-  Eigen::VectorXd a = Eigen::VectorXd::Zero(6), b = Eigen::VectorXd::Zero(6);
-  b[0] = 2.0;
-  b[4] = 1.0;  // 1 rad about y
-  const Eigen::VectorXd mid = interpolate_pose(a, b, 0.5);
-  EXPECT_NEAR(mid[0], 1.0, 1e-12);
-  EXPECT_NEAR(mid[4], 0.5, 1e-9);
 }
 
 }  // namespace

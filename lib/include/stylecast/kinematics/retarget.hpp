@@ -82,9 +82,18 @@ class Retargeter {
   double path_scale_ = 1.0;
 };
 
+/// Between two poses: the root position linearly, every joint rotation by slerp (the short
+/// way). t in [0, 1].
+Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t);
+
+/// n poses sampled from `poses` (frame i at i * frame_time_s) at the times first_s + k * step_s,
+/// each interpolated between the two frames around it (interpolate_pose); a time outside the
+/// span takes the nearest end frame. @throws std::invalid_argument for a frame time or step
+/// that is not positive, or no frames to sample from.
+PoseSequence sample_poses(const PoseSequence& poses, double frame_time_s, double first_s, double step_s, Eigen::Index n);
+
 /// Poses at one frame time resampled to another (any ratio, up or down): frame k of the result
-/// is at k * to_frame_time_s; the translation interpolated linearly, every rotation by slerp
-/// (shortest path) between the two frames around it. The last frame is the last one inside the
+/// is at k * to_frame_time_s (sample_poses). The last frame is the last one inside the
 /// source's span. @throws std::invalid_argument for a frame time that is not positive.
 PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, double to_frame_time_s);
 

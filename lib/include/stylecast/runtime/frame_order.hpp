@@ -9,9 +9,8 @@
 //     restart_frames                 the stream restarted: history reset, accepted
 //     lower otherwise                out of order, dropped
 //     higher by 1                    the next frame
-//     higher by 2..max_bridge+1      the missing frames are bridged (interpolate_pose)
+//     higher by 2..max_bridge+1      the missing frames are bridged (kinematics::interpolate_pose)
 //     higher by more                 history reset, accepted as the first frame
-#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 
@@ -47,9 +46,5 @@ struct FrameOrder {
 /// pose to bridge from (otherwise a short gap resets the history too).
 FrameOrder order_of_frame(const std::optional<AcceptedFrame>& last, std::uint64_t frame_index,
                           std::uint64_t sequence, const FrameOrderRules& rules, bool can_bridge);
-
-/// Interpolates between two poses: root position linearly, each joint rotation by slerp.
-/// t in [0, 1].
-Eigen::VectorXd interpolate_pose(const Eigen::VectorXd& from, const Eigen::VectorXd& to, double t);
 
 }  // namespace stylecast::runtime

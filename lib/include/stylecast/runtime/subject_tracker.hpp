@@ -9,10 +9,13 @@
 //    (kinematics/retarget.hpp: joints matched by name across the common conventions, units
 //    and up axis from the message): then the subject's poses and demonstrations are
 //    retargeted onto the model's skeleton and its windows back onto the subject's, and the
-//    map is said once (notice "retargeted"). Its frame time must be the model's (2 %). Else
-//    rejected SKELETON_MISMATCH, naming the joints the map could not cover, counted once per
-//    (publisher, sequence): latched re-sends of the same message are ignored. A new accepted
-//    skeleton resets the history.
+//    map is said once (notice "retargeted"). Another frame time (1/16 to 4 times the
+//    model's) is resampled: the model's frames interpolated between the stream's (slerp, frames
+//    placed by their index) and the windows sampled back at the stream's rate, spanning the
+//    horizon's time (notice "resampled"). Else rejected SKELETON_MISMATCH, naming the joints
+//    the map could not cover or the frame time, counted once per (publisher, sequence):
+//    latched re-sends of the same message are ignored. A new accepted skeleton or frame time
+//    resets the history.
 //  - PoseFrame: needs the subject's accepted skeleton (UNKNOWN_SKELETON; SKELETON_MISMATCH
 //    when it names the rejected one); before the first skeleton, up to pending_frames wait
 //    for it. Layout and values checked (pose_from_msg reasons).
@@ -67,7 +70,8 @@ namespace stylecast::runtime {
 struct TrackerOptions {
   int window = 0;          ///< m: frames a window covers at least (0: the model's window)
   int stride = 0;          ///< K: a window every K accepted frames (0: every m frames)
-  int horizon = 0;         ///< frames per PredictedWindow (0: m; at least m)
+  int horizon = 0;         ///< model frames rolled out per PredictedWindow (0: m; at least m); a
+                           ///< resampled stream's window spans their time at its own rate
   int max_bridge_frames = 5;   ///< longest gap (missing frames) bridged by interpolation
   int restart_frames = 30;     ///< a frame_index this far back means the stream restarted
   std::chrono::milliseconds subject_timeout{5000};
@@ -117,8 +121,16 @@ struct SubjectState {
   std::uint64_t rejected_skeleton_id = 0;  ///< a skeleton rejected as not the model's
   std::string rejected_skeleton_key;       ///< publisher/sequence of that rejection
   // Poses
-  std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) accepted poses (model's skeleton)
-  Eigen::VectorXd last_pose;           ///< retargeted subjects: the newest accepted pose on their skeleton (gap bridging)
+  std::deque<Eigen::VectorXd> recent;  ///< last max(history, demo_length) frames on the model's skeleton and at its rate
+  /// A stream at another frame rate than the model's: its frame time (0: the model's rate), the
+  /// stream and model frames since the history began, and its newest frame on the model's skeleton.
+  /// The resampling's phase: the stream and model frame counts where the model's frames were
+  /// last aligned with the stream's (the history's start, or its last cut).
+  double stream_frame_time_s = 0;
+  std::uint64_t stream_frames = 0, model_frames = 0;
+  std::uint64_t phase_stream_frames = 0, phase_model_frames = 0;
+  Eigen::VectorXd last_model_pose;
+  Eigen::VectorXd last_pose;  ///< retargeted or resampled subjects: the newest accepted pose as it came (gap bridging)
   std::unique_ptr<PredictorState> policy;
   std::optional<std::uint64_t> last_frame_index;
   std::uint64_t first_frame_index = 0;  ///< first accepted (0: none yet)
@@ -266,6 +278,10 @@ class SubjectTracker {
               Notice::Level level = Notice::Level::kInfo);
   void reset_history(SubjectState& s, const std::string& why);
   void accept_pose(SubjectState& s, const Eigen::VectorXd& pose);
+  void observe_model_frame(SubjectState& s, Eigen::VectorXd pose);
+  /// A rollout (the model's frames after its newest) at a resampled stream's rate: the stream's
+  /// frames after its newest that the rollout's span covers.
+  kinematics::PoseSequence at_stream_rate(const SubjectState& s, const kinematics::PoseSequence& rollout) const;
   void apply_style(SubjectState& s, const StyleInput& input);
   void refresh_history_style(SubjectState& s);
   void take_history_style_clip(SubjectState& s);
@@ -279,6 +295,7 @@ class SubjectTracker {
   std::uint64_t adaptations_done_ = 0, adaptations_refused_ = 0;
   FrameOrderRules frame_rules_;
   int stride_, horizon_;
+  double cut_distance_;  ///< a root step longer than this between two stream frames is a cut (model's units)
   std::size_t keep_frames_;
   std::map<std::string, SubjectState> subjects_;
   std::map<RejectReason, ReasonCount> unattributed_;
