@@ -114,10 +114,10 @@ void run_eval_bvh(const EvalBvhOptions& opt) {
       throw InputError(file.string(), "not on the skeleton of " + first.string() + ": score takes of one skeleton at a time");
     }
     // Another frame rate: resampled to the model's (slerp), and scored there.
-    if (std::abs(motion.clip.frame_time_s - info.frame_time_s) > 1e-4 * info.frame_time_s) {
+    if (!kinematics::same_frame_rate(motion.clip.frame_time_s, info.frame_time_s)) {
       if (!resampled && !opt.quiet)
-        std::cerr << "eval bvh: " << file.string() << ": " << std::setprecision(4) << 1.0 / motion.clip.frame_time_s
-                  << " fps resampled to the model's " << 1.0 / info.frame_time_s << " fps" << std::setprecision(6) << std::endl;
+        std::cerr << "eval bvh: " << file.string() << ": "
+                  << kinematics::resampling_note(motion.clip.frame_time_s, info.frame_time_s) << std::endl;
       resampled = true;
       motion.clip.poses = kinematics::resample(motion.clip.poses, motion.clip.frame_time_s, info.frame_time_s);
     }

@@ -36,15 +36,24 @@ data::MotionFile read_motion(const fs::path& path, const model::MotionModel& mod
   layout.h36m_convention = info.pose_dim() == data::kH36mPoseDim;
   read.text_layout = layout;
   data::MotionFile f = data::read_motion(path, read);
-  if (f.format == data::MotionFormat::kBvh) {
-    rig.apply_to(f.clip.skeleton);
-    if (std::abs(f.clip.frame_time_s - info.frame_time_s) > 1e-3 * info.frame_time_s)
-      throw InputError(path.string(), "frame time " + std::to_string(f.clip.frame_time_s) +
-                                          " s differs from the model's " + std::to_string(info.frame_time_s) +
-                                          " s (resample the file first)");
-  }
+  if (f.format == data::MotionFormat::kBvh) rig.apply_to(f.clip.skeleton);
   if (f.clip.frame_count() < 2) throw InputError(path.string(), "needs at least 2 frames");
   return f;
+}
+
+/// A file at another frame rate than the model's (as the node takes such a stream): its poses at
+/// the model's rate, and how far its last frame is past the last of those.
+struct AtModelRate {
+  kinematics::PoseSequence poses;
+  double offset_s = 0;
+};
+
+AtModelRate at_model_rate(const kinematics::PoseClip& clip, double model_frame_time_s) {
+  if (kinematics::same_frame_rate(clip.frame_time_s, model_frame_time_s)) return {clip.poses, 0.0};
+  AtModelRate out{kinematics::resample(clip.poses, clip.frame_time_s, model_frame_time_s), 0.0};
+  out.offset_s = static_cast<double>(clip.poses.rows() - 1) * clip.frame_time_s -
+                 static_cast<double>(out.poses.rows() - 1) * model_frame_time_s;
+  return out;
 }
 
 /// "FILE" or "FILE:FROM:TO" (frames FROM .. TO-1 of the file).
@@ -136,8 +145,8 @@ void run_predict(const PredictOptions& opt) {
   if (!opt.demo.empty()) {
     const data::MotionFile demo_file = read_clip(parse_clip(opt.demo), model, opt.rig, "demo");
     const auto demo_retarget = retargeting_for(demo_file.clip.skeleton, model.info().skeleton, opt.rig, opt.demo);
-    const kinematics::PoseSequence demo =
-        demo_retarget ? demo_retarget->to_model.apply_poses(demo_file.clip.poses) : demo_file.clip.poses;
+    const kinematics::PoseSequence demo_poses = at_model_rate(demo_file.clip, model.info().frame_time_s).poses;
+    const kinematics::PoseSequence demo = demo_retarget ? demo_retarget->to_model.apply_poses(demo_poses) : demo_poses;
     if (opt.adapt_steps > 0) {
       const auto ao = model::AdaptOptions::with_steps(opt.adapt_steps);
       if (demo.rows() < ao.min_demo_frames(cfg.window))
@@ -161,13 +170,25 @@ void run_predict(const PredictOptions& opt) {
         ctx.format == data::MotionFormat::kBvh ? retargeting_for(ctx.clip.skeleton, model.info().skeleton, opt.rig, input.string())
                                                : std::nullopt;
     if (retarget) std::cerr << input.string() << ": retargeted onto the model's skeleton: " << retarget->describe << "\n";
+    // Another frame rate: the model sees the file resampled to its own, and its frames are carried
+    // back to the file's rate from the file's last frame on (kinematics::continue_at_rate, as
+    // the node does for a stream).
+    const double mft = model.info().frame_time_s, ft = ctx.clip.frame_time_s;
+    const bool resampled = ctx.format == data::MotionFormat::kBvh && !kinematics::same_frame_rate(ft, mft);
+    if (resampled)
+      std::cerr << input.string() << ": " << kinematics::resampling_note(ft, mft) << "\n";
+    const AtModelRate at_rate = resampled ? at_model_rate(ctx.clip, mft) : AtModelRate{ctx.clip.poses, 0.0};
     // The policy reads the last `history` frames; b (prediction) the first demo_length frames
     // of what it is given: give it the most recent max(history, demo_length) frames.
-    const Eigen::Index keep = std::min<Eigen::Index>(ctx.clip.poses.rows(), std::max(cfg.history, cfg.demo_length));
-    kinematics::PoseSequence history = ctx.clip.poses.bottomRows(keep);
+    const Eigen::Index keep = std::min<Eigen::Index>(at_rate.poses.rows(), std::max(cfg.history, cfg.demo_length));
+    kinematics::PoseSequence history = at_rate.poses.bottomRows(keep);
     if (retarget) history = retarget->to_model.apply_poses(history);
+    const int model_frames =
+        resampled ? static_cast<int>(std::ceil((at_rate.offset_s + opt.frames * ft) / mft - 1e-6)) : opt.frames;
     kinematics::PoseSequence result =
-        b ? generator.rollout(history, *b, opt.frames) : model.predict(history, opt.frames);
+        b ? generator.rollout(history, *b, model_frames) : model.predict(history, model_frames);
+    if (resampled)
+      result = kinematics::continue_at_rate(history.bottomRows(1).transpose(), result, mft, at_rate.offset_s, ft, opt.frames);
     if (retarget) result = retarget->back.apply_poses(result);
     if (opt.include_context) {
       kinematics::PoseSequence both(ctx.clip.poses.rows() + result.rows(), ctx.clip.poses.cols());
@@ -188,8 +209,9 @@ void add_predict_commands(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "predict",
       "Predict the next frames of a motion with a trained model, or, with --demo, generate them in the\n"
-      "style of a demonstration (one-shot imitation). Contexts are BVH files (the model's skeleton and\n"
-      "frame rate) or H3.6M exp-map .txt files (99 values a line, used frame by frame at the model's rate:\n"
+      "style of a demonstration (one-shot imitation). Contexts are BVH files (the model's skeleton or one\n"
+      "it can be retargeted from; another frame rate is resampled, and --frames are the file's) or H3.6M\n"
+      "exp-map .txt files (99 values a line, used frame by frame at the model's rate:\n"
       "25 fps for models/h36m, so give already downsampled frames). The output has the context's format and\n"
       "skeleton. Several --context options or a directory: --out is a directory receiving one file per\n"
       "input, same base name; the model is loaded once.\n"

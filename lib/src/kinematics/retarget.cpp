@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cctype>
 #include <optional>
 #include <utility>
@@ -187,6 +188,27 @@ PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, doubl
   const double span = static_cast<double>(poses.rows() - 1) * from_frame_time_s;
   const auto n = static_cast<Eigen::Index>(std::floor(span / to_frame_time_s + 1e-9)) + 1;
   return sample_poses(poses, from_frame_time_s, 0.0, to_frame_time_s, n);
+}
+
+bool same_frame_rate(double a_s, double b_s) { return std::abs(a_s - b_s) <= 1e-3 * std::max(std::abs(a_s), std::abs(b_s)); }
+
+std::string resampling_note(double from_frame_time_s, double model_frame_time_s) {
+  char text[96];
+  std::snprintf(text, sizeof text, "%.4g fps resampled to the model's %.4g fps", 1.0 / from_frame_time_s,
+                1.0 / model_frame_time_s);
+  return text;
+}
+
+PoseSequence continue_at_rate(const Eigen::VectorXd& newest, const PoseSequence& predicted, double model_frame_time_s,
+                              double offset_s, double frame_time_s, Eigen::Index max_frames) {
+  if (!(frame_time_s > 0)) throw std::invalid_argument("continue_at_rate: frame times must be positive");
+  PoseSequence from_newest(predicted.rows() + 1, newest.size());
+  from_newest.row(0) = newest.transpose();
+  from_newest.bottomRows(predicted.rows()) = predicted;
+  const double span = static_cast<double>(predicted.rows()) * model_frame_time_s - offset_s;
+  auto n = static_cast<Eigen::Index>(std::floor(span / frame_time_s + 1e-6));
+  if (max_frames >= 0) n = std::min(n, max_frames);
+  return sample_poses(from_newest, model_frame_time_s, offset_s + frame_time_s, frame_time_s, n);
 }
 
 bool same_body(const Skeleton& a, const Skeleton& b) {

@@ -239,7 +239,7 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     problem = source + ": frame time " + std::to_string(ft) + " s; the node resamples streams of " +
               std::to_string(mft / 16) + " to " + std::to_string(4 * mft) + " s a frame (the model's: " +
               std::to_string(mft) + " s)";
-  const double stream_frame_time = std::abs(ft - mft) > 1e-3 * mft ? ft : 0.0;
+  const double stream_frame_time = kinematics::same_frame_rate(ft, mft) ? 0.0 : ft;
   if (!problem.empty()) {
     s.rejected_skeleton_id = msg.stable_id;
     s.rejected_skeleton_key = key;
@@ -265,11 +265,8 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     if (to_model)
       notice(s, "retargeted", source + ": retargeted onto the model's skeleton: " +
                                   to_model->map().describe(*s.skeleton, predictor_.skeleton()));
-    if (stream_frame_time > 0) {
-      char rates[96];
-      std::snprintf(rates, sizeof rates, "%.4g fps resampled to the model's %.4g fps", 1.0 / ft, 1.0 / mft);
-      notice(s, "resampled", source + ": " + rates + "; windows at the stream's rate");
-    }
+    if (stream_frame_time > 0)
+      notice(s, "resampled", source + ": " + kinematics::resampling_note(ft, mft) + "; windows at the stream's rate");
   }
   if (!s.pending_poses.empty())
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);
@@ -413,16 +410,11 @@ void SubjectTracker::observe_model_frame(SubjectState& s, Eigen::VectorXd pose) 
 }
 
 PoseSequence SubjectTracker::at_stream_rate(const SubjectState& s, const PoseSequence& rollout) const {
-  // Rollout frame k (1..H) is k model frames after the newest model frame; the newest stream
-  // frame is `offset` later than that (0 <= offset < a model frame).
+  // The newest stream frame is `offset` after the newest model frame (0 <= offset < a model frame).
   const double ft = s.stream_frame_time_s, mft = predictor_.frame_time_s();
-  PoseSequence from_newest(rollout.rows() + 1, rollout.cols());
-  from_newest.row(0) = s.recent.back().transpose();
-  from_newest.bottomRows(rollout.rows()) = rollout;
   const double offset = static_cast<double>(s.stream_frames - 1 - s.phase_stream_frames) * ft -
                         static_cast<double>(s.model_frames - 1 - s.phase_model_frames) * mft;
-  const auto n = static_cast<Eigen::Index>(std::floor((static_cast<double>(rollout.rows()) * mft - offset) / ft + 1e-6));
-  return kinematics::sample_poses(from_newest, mft, offset + ft, ft, n);
+  return kinematics::continue_at_rate(s.recent.back(), rollout, mft, offset, ft);
 }
 
 void SubjectTracker::on_style(const StyleInput& msg, Clock::time_point now) {

@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "stylecast/bvh/bvh.hpp"
+#include "stylecast/data/motion_file.hpp"
+#include "stylecast/kinematics/retarget.hpp"
 #include "stylecast_cli.hpp"
 #include "test_support.hpp"
 
@@ -143,6 +145,41 @@ TEST(PredictCli, AContextFromAnotherRigIsPredictedOnItsOwnSkeleton) {
     worst = std::max(worst, (ja - jb).cwiseAbs().maxCoeff());
   }
   EXPECT_LT(worst, 0.05) << "cm";  // the same prediction, to the files' 6 decimals
+}
+
+TEST(PredictCli, AContextAtAnotherFrameRateIsPredictedAtItsOwn) {
+  // The take at 60 fps (interpolated): the model sees it at its 30 fps, the same frames as the
+  // original's, and the 40 frames predicted at 60 fps run through the original's 20 at 30 fps.
+  STYLECAST_REQUIRE_DATA("bandai2");
+  const fs::path take = test::data_dir() / "bandai2" / "dataset-2_walk_normal_001.bvh";
+  const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
+  const fs::path dir = fs::temp_directory_path() / ("stylecast_predict_rate_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  data::MotionFile at60 = data::read_motion(take);
+  at60.clip.poses = kinematics::resample(at60.clip.poses, at60.clip.frame_time_s, at60.clip.frame_time_s / 2);
+  at60.clip.frame_time_s /= 2;
+  data::write_motion(dir / "at60.bvh", at60, at60.clip.poses);
+  const std::string m = " --model '" + model.string() + "'";
+  const auto a = test::run_stylecast("predict --context '" + take.string() + ":0:60'" + m + " --frames 20 --out '" +
+                                     (dir / "a.bvh").string() + "'");
+  const auto b = test::run_stylecast("predict --context '" + (dir / "at60.bvh").string() + ":0:119'" + m +
+                                     " --frames 40 --out '" + (dir / "b.bvh").string() + "'");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_NE(b.output.find("60 fps resampled to the model's 30 fps"), std::string::npos) << b.output;
+  const kinematics::PoseClip pa = bvh::to_pose_clip(bvh::read_file(dir / "a.bvh"));
+  const kinematics::PoseClip pb = bvh::to_pose_clip(bvh::read_file(dir / "b.bvh"));
+  fs::remove_all(dir);
+  ASSERT_EQ(pa.poses.rows(), 20);
+  ASSERT_EQ(pb.poses.rows(), 40);
+  EXPECT_NEAR(pb.frame_time_s, pa.frame_time_s / 2, 1e-6);
+  double worst = 0;
+  for (int f = 0; f < 20; ++f) {
+    const kinematics::JointPositions ja = kinematics::forward_kinematics(pa.skeleton, pa.poses.row(f).transpose());
+    const kinematics::JointPositions jb = kinematics::forward_kinematics(pb.skeleton, pb.poses.row(2 * f + 1).transpose());
+    worst = std::max(worst, (ja - jb).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 0.05) << "cm";  // the same prediction, to the files' 6 decimals and float rounding
 }
 
 TEST(EvalBvhCli, ATakeOnAnotherSkeletonIsRefusedWithItsPath) {

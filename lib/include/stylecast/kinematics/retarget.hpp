@@ -97,6 +97,20 @@ PoseSequence sample_poses(const PoseSequence& poses, double frame_time_s, double
 /// source's span. @throws std::invalid_argument for a frame time that is not positive.
 PoseSequence resample(const PoseSequence& poses, double from_frame_time_s, double to_frame_time_s);
 
+/// Frame times within 0.1 % of each other: the same rate, nothing to resample.
+bool same_frame_rate(double a_s, double b_s);
+
+/// "60 fps resampled to the model's 30 fps": what the node, predict and eval bvh say.
+std::string resampling_note(double from_frame_time_s, double model_frame_time_s);
+
+/// A prediction made at a model's frame time, carried to a stream at another: `predicted` holds
+/// the model's frames 1, 2, ... after `newest` (its newest observed frame, model_frame_time_s
+/// apart), and the stream's newest frame is `offset_s` after `newest`. Returns the stream's next
+/// frames (frame_time_s apart, from offset_s + frame_time_s on) that the predicted span covers,
+/// at most max_frames of them (-1: all). @throws std::invalid_argument as sample_poses.
+PoseSequence continue_at_rate(const Eigen::VectorXd& newest, const PoseSequence& predicted, double model_frame_time_s,
+                              double offset_s, double frame_time_s, Eigen::Index max_frames = -1);
+
 /// The same joints, parents and bones, unit and up axis: no retargeting needed. The translation
 /// joint's offset (where a take starts, different in every BVH file) is left out.
 bool same_body(const Skeleton& a, const Skeleton& b);
