@@ -373,43 +373,46 @@ TEST(ReplayIntegration, H36mWalkingWindowsEqualTheOfflineModelOnTheSameFrames) {
   ASSERT_TRUE(frames.count(first)) << "the test missed the node's first frame " << first;
 
   // The node's HISTORY style: b re-encoded from the subject's last demo_length frames at the
-  // first window of every epoch, epoch = (last frame + phase) / 30 (runtime/subject_tracker).
+  // first frame of every epoch, epoch = (frame + phase) / 30 (runtime/subject_tracker).
   const int refresh = 30;
   const std::uint64_t phase = fnv1a64(subject) % refresh;
   auto epoch = [&](std::uint64_t last) { return (last + phase) / refresh; };
   std::map<std::uint64_t, const msgs::PredictedWindow*> by_last;  // by last observed frame
   for (const auto& w : in.got.windows[subject]) by_last[w.msg.first_frame_index() - 1] = &w.msg;
-  const std::uint64_t stride = static_cast<std::uint64_t>(cfg.window);  // default K = m
 
   // Replay the node's frames offline: MotionModel::observe one at a time (this model trained on
   // one history length: the encoder reads the last 50 frames, ModelConfig::history_max),
   // rollout under b at each window.
   model::PolicyState state = model.new_state();
   Eigen::VectorXf b;
-  std::uint64_t b_epoch = ~std::uint64_t{0};
+  // b: the node takes its clip as the first frame of each epoch arrives (the demo_length frames
+  // up to it; a clip needs 2 frames, so at the very start the second frame's) and encodes it at
+  // its next window (SubjectTracker::take_history_style_clip): it depends on frames alone.
+  kinematics::PoseSequence clip;
+  std::uint64_t clip_epoch = ~std::uint64_t{0};
+  bool clip_due = false;
   int compared = 0;
   double max_mm = 0, max_rot = 0;
   const std::uint64_t last_window = by_last.rbegin()->first;
   for (std::uint64_t f = first; f <= last_window; ++f) {
     ASSERT_TRUE(frames.count(f)) << "the test missed frame " << f;
     model.observe(state, frames.at(f));
+    const std::uint64_t n = std::min<std::uint64_t>(f - first + 1, static_cast<std::uint64_t>(cfg.demo_length));
+    if (epoch(f) != clip_epoch && n >= 2) {
+      clip.resize(static_cast<Eigen::Index>(n), frames.at(f).size());
+      for (std::uint64_t i = 0; i < n; ++i) clip.row(static_cast<Eigen::Index>(i)) = frames.at(f - n + 1 + i).transpose();
+      clip_epoch = epoch(f);
+      clip_due = true;
+    }
     auto it = by_last.find(f);
     if (it == by_last.end()) continue;
     const msgs::PredictedWindow& w = *it->second;
     EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_HISTORY);
-    // b: encoded at this window when it is provably the first of its epoch: the previous
-    // window (stride frames back) was received and is of another epoch, or this is the node's
-    // very first window (a window every stride accepted frames: first + stride - 1).
-    const bool first_of_epoch =
-        (by_last.count(f - stride) && epoch(f - stride) != epoch(f)) || f == first + stride - 1;
-    if (epoch(f) != b_epoch) {
-      if (!first_of_epoch) continue;  // its epoch began at a window the test did not see
-      const std::uint64_t n = std::min<std::uint64_t>(f - first + 1, static_cast<std::uint64_t>(cfg.demo_length));
-      kinematics::PoseSequence clip(static_cast<Eigen::Index>(n), frames.at(f).size());
-      for (std::uint64_t i = 0; i < n; ++i) clip.row(static_cast<Eigen::Index>(i)) = frames.at(f - n + 1 + i).transpose();
+    if (clip_due) {
       b = model.encode_behavior(clip);
-      b_epoch = epoch(f);
+      clip_due = false;
     }
+    ASSERT_EQ(b.size(), cfg.latent) << "a window before the second frame";
     const kinematics::PoseSequence offline = model.rollout(state, b, static_cast<int>(w.frames().frame_count()));
     auto live = tr::window_from_msg(stream->layout, w);
     ASSERT_TRUE(live) << live.error().message;
