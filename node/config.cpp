@@ -35,8 +35,8 @@ constexpr const char* kDescription =
 
 constexpr const char* kFooter =
     "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
-    "window, horizon, stride, subjects: [..], style-library, joint-map, name, subject-timeout, max-bridge,\n"
-    "status-period, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
+    "window, horizon, stride, subjects: [..], style-library, joint-map, units, up, name, subject-timeout,\n"
+    "max-bridge, status-period, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
     "pub-hwm, quiet);\n"
     "flags override it.\n"
     "CURVE (docs/security.md): --curve-key NODE.key encrypts both sockets and admits only the publishers\n"
@@ -131,6 +131,9 @@ void validate(const NodeConfig& c, const std::function<std::string(const std::st
     os << "must be >= 0 (seconds), got " << c.log_period_s;
     fail("log-period", os.str());
   }
+  if (!c.units.empty() && c.units != "mm" && c.units != "cm" && c.units != "m" && c.units != "in")
+    fail("units", "'" + c.units + "': one of mm, cm, m, in");
+  if (!c.up.empty() && c.up != "y" && c.up != "z") fail("up", "'" + c.up + "': y or z");
   in("threads", c.threads, 1, 64);
   in("max-message-bytes", c.max_message_bytes, std::size_t{1024}, std::size_t{1} << 30);
   in("max-subjects", c.max_subjects, std::size_t{1}, std::size_t{1} << 20);
@@ -184,6 +187,8 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "subjects", c.subjects, known);
     read(path, root, "style-library", c.style_library, known);
     read(path, root, "joint-map", c.joint_map, known);
+    read(path, root, "units", c.units, known);
+    read(path, root, "up", c.up, known);
     read(path, root, "subject-timeout", c.subject_timeout_s, known);
     read(path, root, "max-bridge", c.max_bridge_frames, known);
     read(path, root, "status-period", c.status_period_s, known);
@@ -230,7 +235,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   NodeConfig d;  // defaults, for the help text
   std::string config_file;
   std::vector<std::string> sub;
-  std::optional<std::string> pub, endpoint_file, model, name, style_library, joint_map;
+  std::optional<std::string> pub, endpoint_file, model, name, style_library, joint_map, units, up;
   std::optional<int> window, horizon, stride, max_bridge, threads, pub_hwm, adapt_steps;
   std::optional<std::size_t> max_bytes, max_subjects, max_adapted;
   std::optional<double> timeout, status_period, log_period, adapt_max_seconds;
@@ -261,6 +266,12 @@ ParsedArgs parse_args(int argc, char** argv) {
                  "For streams on another skeleton: YAML of model joint: stream joint, overriding or completing the "
                  "match by name")
       ->type_name("FILE.yaml");
+  app.add_option("--units", units,
+                 "The windows' joint positions and root trajectory in this unit: mm, cm, m, in (default: the "
+                 "stream skeleton's); PredictedWindow.position_unit says which")
+      ->type_name("UNIT");
+  app.add_option("--up", up, "... with this axis up: y, z (default: the stream skeleton's; ROS: --units m --up z)")
+      ->type_name("AXIS");
   number_option("--subject-timeout", timeout, "Drop a subject silent this long (s, default 5)");
   number_option("--max-bridge", max_bridge, "Longest gap (frames) bridged by interpolation; longer gaps reset the "
                                             "history (default 5)");
@@ -317,6 +328,8 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (name) c.name = *name;
   if (style_library) c.style_library = *style_library;
   if (joint_map) c.joint_map = *joint_map;
+  if (units) c.units = *units;
+  if (up) c.up = *up;
   if (window) c.window = *window;
   if (horizon) c.horizon = *horizon;
   if (stride) c.stride = *stride;

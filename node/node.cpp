@@ -137,6 +137,7 @@ struct Node::Impl {
   transport::Subscriber sub;
   transport::Publisher pub;
   transport::DecodeOptions decode_options;
+  transport::PositionFrame positions;  ///< --units, --up
   std::string endpoint;
   std::string status_topic;
   google::protobuf::Timestamp start_wall;
@@ -154,6 +155,8 @@ struct Node::Impl {
         start_wall(transport::now_timestamp()) {
     tracker.set_adapter(side.adapter.get());
     decode_options.max_payload_bytes = cfg.max_message_bytes;
+    positions.unit = cfg.units;
+    positions.up_axis = cfg.up.empty() ? 0 : (cfg.up == "z" ? 2 : 1);
     for (const auto& e : cfg.sub) sub.connect(e);
     if (cfg.subjects.empty()) {
       for (const char* prefix : {"pose/", "skeleton/", "style/"}) sub.subscribe_prefix(prefix);
@@ -281,7 +284,7 @@ struct Node::Impl {
       const std::string topic = transport::prediction_topic(w.subject);
       msgs::PredictedWindow window;
       try {
-        window = wire::window(w);
+        window = wire::window(w, positions);
       } catch (const std::exception& e) {  // a bug, not bad input: report, keep serving
         log.log(LogLevel::kError, w.subject, "internal", std::string("cannot write the window: ") + e.what(),
                 Clock::now());

@@ -10,6 +10,7 @@
 #include "stylecast/msgs/style.pb.h"
 #include "stylecast/runtime/subject_tracker.hpp"
 #include "stylecast/transport/codec.hpp"
+#include "stylecast/transport/convert.hpp"
 
 namespace stylecast::node::wire {
 
@@ -35,7 +36,7 @@ msgs::SubjectStatus subject_status(const runtime::SubjectSummary& summary);
 
 /// The window as published: poses, joint positions, frame times, style and model (header
 /// stamping and compute_latency are the publisher's).
-msgs::PredictedWindow window(const runtime::ComputedWindow& computed);
+msgs::PredictedWindow window(const runtime::ComputedWindow& computed, const transport::PositionFrame& positions = {});
 /// The status of everything the tracker keeps (the header is the publisher's).
 msgs::NodeStatus status(const runtime::SubjectTracker& tracker, Clock::time_point now);
 

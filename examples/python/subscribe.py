@@ -94,9 +94,17 @@ def main():
             joints = window.frames.joint_count
             j = min(max(args.joint, 0), joints - 1)
             x, y, z = window.joint_positions[3 * j:3 * j + 3]
+            # Positions are in the skeleton's unit and up axis unless the node was asked for
+            # others (stylecast-node --units m --up z): position_unit and position_up_axis say.
+            unit = window.position_unit or "skeleton units"
+            up = {0: "the skeleton's up", 1: "y up", 2: "z up"}.get(window.position_up_axis, "?")
+            root = ""
+            if len(window.root_trajectory) >= 3:  # the hips' path; its first predicted point
+                rx, ry, rz = window.root_trajectory[0:3]
+                root = f" root ({rx:.3f}, {ry:.3f}, {rz:.3f})"
             print(f"window {h.subject_id} first_frame {window.first_frame_index} m {window.frames.frame_count} "
                   f"latency {latency_ms:.2f} ms (compute {compute_ms:.2f} ms) "
-                  f"joint{j} ({x:.1f}, {y:.1f}, {z:.1f}) style {window.style.name or '-'}", flush=True)
+                  f"joint{j} ({x:.3f}, {y:.3f}, {z:.3f}){root} {unit}, {up} style {window.style.name or '-'}", flush=True)
             received += 1
     except KeyboardInterrupt:
         pass

@@ -6,14 +6,6 @@
 
 namespace stylecast::eval {
 
-double millimetres_per_unit(std::string_view length_unit) {
-  if (length_unit == "mm") return 1.0;
-  if (length_unit == "cm") return 10.0;
-  if (length_unit == "m") return 1000.0;
-  if (length_unit == "in") return 25.4;
-  throw std::invalid_argument("unknown length unit '" + std::string(length_unit) + "' (expected mm, cm, m or in)");
-}
-
 double mean_joint_distance(const kinematics::JointPositions& a, const kinematics::JointPositions& b) {
   if (a.rows() != b.rows() || a.rows() == 0)
     throw std::invalid_argument("mean_joint_distance: " + std::to_string(a.rows()) + " vs " +

@@ -110,7 +110,7 @@ TakeEvalTable evaluate_takes(const std::vector<PoseSequence>& takes, const kinem
   table.windows = windows.size();
 
   const std::vector<int> joints = moving_joints(skeleton);
-  const double mm = millimetres_per_unit(skeleton.length_unit);
+  const double mm = kinematics::millimetres_per_unit(skeleton.length_unit);
   for (const NamedPredictor& predictor : predictors) {
     MethodErrors method{predictor.name, {}};
     for (std::size_t k = 0; k < ahead.size(); ++k) method.horizons.push_back({options.horizons_ms[k], ahead[k], 0, 0, 0});

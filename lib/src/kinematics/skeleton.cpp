@@ -47,4 +47,12 @@ std::uint64_t Skeleton::stable_id() const {
   return h;
 }
 
+double millimetres_per_unit(std::string_view length_unit) {
+  if (length_unit == "mm") return 1.0;
+  if (length_unit == "cm") return 10.0;
+  if (length_unit == "m") return 1000.0;
+  if (length_unit == "in") return 25.4;
+  throw std::invalid_argument("unknown length unit '" + std::string(length_unit) + "' (expected mm, cm, m or in)");
+}
+
 }  // namespace stylecast::kinematics

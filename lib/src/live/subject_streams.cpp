@@ -46,7 +46,7 @@ StreamUpdate SubjectStreams::add(const tr::Envelope& envelope) {
       return update;
     }
     try {
-      stream.mm_per_unit = eval::millimetres_per_unit(skeleton->length_unit);
+      stream.mm_per_unit = kinematics::millimetres_per_unit(skeleton->length_unit);
     } catch (const std::invalid_argument&) {
       ++stream.undecodable;
       return update;

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 
 #include <google/protobuf/stubs/logging.h>
 
 #include "internal.hpp"
+#include "stylecast/kinematics/skeleton.hpp"
 #include "stylecast/transport/time.hpp"
 
 namespace stylecast::transport {
@@ -354,7 +356,24 @@ std::optional<DecodeFailure> internal::check_window_poses(const msgs::PredictedW
   if (auto p = validate(m.frames(), "frames")) return p;
   const std::uint64_t expected = 3ull * m.frames().joint_count() * m.frames().frame_count();
   if (auto p = check_size(m.joint_positions(), expected, "joint_positions", "3 * joint_count * frame_count")) return p;
-  return check_all_finite(m.joint_positions(), "joint_positions");
+  if (auto p = check_all_finite(m.joint_positions(), "joint_positions")) return p;
+  if (!m.position_unit().empty()) {
+    try {
+      kinematics::millimetres_per_unit(m.position_unit());
+    } catch (const std::invalid_argument&) {
+      return problem(DecodeError::kOutOfRange, "position_unit '" + m.position_unit().substr(0, 16) +
+                                                   "' is not one of mm, cm, m, in");
+    }
+  }
+  if (m.position_up_axis() > 2)
+    return problem(DecodeError::kOutOfRange,
+                   "position_up_axis " + std::to_string(m.position_up_axis()) + " is not 0 (the skeleton's), 1 or 2");
+  if (m.root_trajectory_size() != 0) {
+    if (auto p = check_size(m.root_trajectory(), 3ull * m.frames().frame_count(), "root_trajectory", "3 * frame_count"))
+      return p;
+    if (auto p = check_all_finite(m.root_trajectory(), "root_trajectory")) return p;
+  }
+  return std::nullopt;
 }
 
 std::optional<DecodeFailure> validate(const msgs::PredictedWindow& m) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "internal.hpp"
+#include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/kinematics/rotation.hpp"
 
 namespace stylecast::transport {
@@ -169,7 +170,7 @@ kinematics::Skeleton internal::skeleton_from_msg_unchecked(const msgs::Skeleton&
 }
 
 PoseLayout PoseLayout::of(const kinematics::Skeleton& skeleton) {
-  return PoseLayout{skeleton.stable_id(), skeleton.joint_count()};
+  return PoseLayout{skeleton.stable_id(), skeleton.joint_count(), skeleton.length_unit, skeleton.up_axis};
 }
 
 msgs::Skeleton skeleton_to_msg(const kinematics::Skeleton& skeleton, double frame_time_s) {
@@ -253,18 +254,46 @@ Result<kinematics::PoseSequence, DecodeFailure> clip_from_msg(const PoseLayout& 
   return clip_poses(msg);
 }
 
+namespace {
+
+/// p_out = scale * R * p: the skeleton's positions in another unit and up axis.
+struct PositionChange {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  double scale = 1.0;
+};
+
+PositionChange position_change(const std::string& from_unit, int from_up, const std::string& to_unit, int to_up) {
+  PositionChange c;
+  if (!to_unit.empty() && to_unit != from_unit)
+    c.scale = kinematics::millimetres_per_unit(from_unit) / kinematics::millimetres_per_unit(to_unit);
+  if (to_up != 0) c.rotation = kinematics::up_axis_change(from_up, to_up);
+  return c;
+}
+
+}  // namespace
+
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
-                                    std::uint64_t first_frame_index, double frame_time_s) {
+                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions) {
   const PoseLayout layout = PoseLayout::of(skeleton);
+  const PositionChange change = position_change(skeleton.length_unit, skeleton.up_axis, positions.unit, positions.up_axis);
+  const Eigen::Matrix3d M = change.scale * change.rotation;
   msgs::PredictedWindow msg;
   msg.set_first_frame_index(first_frame_index);
   *msg.mutable_frames() = clip_to_msg(layout, predicted, frame_time_s);
-  auto* positions = msg.mutable_joint_positions();
-  positions->Reserve(static_cast<int>(3 * layout.joint_count * predicted.rows()));
+  msg.set_position_unit(positions.unit);
+  msg.set_position_up_axis(static_cast<std::uint32_t>(positions.up_axis));
+  auto* joints = msg.mutable_joint_positions();
+  auto* root = msg.mutable_root_trajectory();
+  joints->Reserve(static_cast<int>(3 * layout.joint_count * predicted.rows()));
+  root->Reserve(static_cast<int>(3 * predicted.rows()));
   for (Eigen::Index f = 0; f < predicted.rows(); ++f) {
     const kinematics::JointPositions p_W = kinematics::forward_kinematics(skeleton, predicted.row(f).transpose());
-    for (Eigen::Index j = 0; j < p_W.rows(); ++j)
-      for (int a = 0; a < 3; ++a) positions->Add(p_W(j, a));
+    for (Eigen::Index j = 0; j < p_W.rows(); ++j) {
+      const Eigen::Vector3d p = M * p_W.row(j).transpose();
+      for (int a = 0; a < 3; ++a) joints->Add(p[a]);
+      if (j == skeleton.translation_joint)
+        for (int a = 0; a < 3; ++a) root->Add(p[a]);
+    }
   }
   return msg;
 }
@@ -277,11 +306,17 @@ Result<WindowPoses, DecodeFailure> window_from_msg(const PoseLayout& layout, con
   out.poses = clip_poses(msg.frames());
   const int joints = layout.joint_count;
   const int frames = static_cast<int>(msg.frames().frame_count());
+  // Positions in another unit or up axis (a node's --units, --up): back into the skeleton's.
+  const PositionChange change = position_change(layout.length_unit, layout.up_axis, msg.position_unit(),
+                                                static_cast<int>(msg.position_up_axis()));
+  const Eigen::Matrix3d back = change.rotation.transpose() / change.scale;
+  const bool as_is = msg.position_unit().empty() && msg.position_up_axis() == 0;
   out.joint_positions.reserve(frames);
   for (int f = 0; f < frames; ++f) {
     kinematics::JointPositions p_W(joints, 3);
     for (int j = 0; j < joints; ++j)
       for (int a = 0; a < 3; ++a) p_W(j, a) = msg.joint_positions(3 * (f * joints + j) + a);
+    if (!as_is) p_W = (p_W * back.transpose()).eval();
     out.joint_positions.push_back(std::move(p_W));
   }
   return out;

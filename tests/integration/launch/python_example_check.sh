@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# examples/python/subscribe.py against a live stylecast-sim + stylecast-node, all three
+# examples/python/subscribe.py against a live stylecast-sim + stylecast-node (--units m --up z), all three
 # started by `stylecast launch` (the example is the required process: when it has decoded
 # its windows and exits 0, the launch stops the others and exits 0).
 #   python_example_check.sh BIN_DIR SOURCE_DIR PYTHON_MODULES_DIR DATA_DIR
@@ -29,7 +29,7 @@ processes:
     args: [--bvh, "$take", --subject, walker, --loop, --pub, "\${endpoint:sim}", --quiet]
   - name: node
     exec: $bin/stylecast-node
-    args: [--sub, "\${endpoint:sim}", --pub, "\${endpoint:node}", --model, "$src/models/bandai-locomotion", --quiet]
+    args: [--sub, "\${endpoint:sim}", --pub, "\${endpoint:node}", --model, "$src/models/bandai-locomotion", --units, m, --up, z, --quiet]
   - name: py
     exec: /usr/bin/python3
     args: ["$src/examples/python/subscribe.py", "\${endpoint:node}", --count, "$windows", --duration, "40"]
@@ -44,4 +44,17 @@ cat "$work/err.txt" >&2
 [ "$code" -eq 0 ] || { echo "FAIL: stylecast launch exited with $code"; exit 1; }
 got=$(grep -c '^\[py\] window walker first_frame [0-9]* m [0-9]* latency' "$work/out.txt" || true)
 [ "$got" -ge "$windows" ] || { echo "FAIL: the example decoded $got windows, expected $windows"; exit 1; }
+# The node was asked for metres with Z up (as ROS wants): Python's protobuf reads that, and the
+# hips' predicted path is at a person's hip height above the floor.
+/usr/bin/python3 - "$work/out.txt" <<'PY'
+import re, sys
+rows = [l for l in open(sys.argv[1]) if l.startswith("[py] window walker")]
+for l in rows:
+    m = re.search(r"root \(([-0-9.]+), ([-0-9.]+), ([-0-9.]+)\) m, z up", l)
+    if not m:
+        sys.exit(f"FAIL: no root trajectory in metres with z up in: {l.strip()}")
+    if not 0.6 < float(m.group(3)) < 1.2:
+        sys.exit(f"FAIL: the hips at {m.group(3)} m above the floor: {l.strip()}")
+print(f"OK: {len(rows)} windows in metres, Z up, the hips 0.6-1.2 m high")
+PY
 echo "OK: the example decoded $got windows"

@@ -193,7 +193,7 @@ std::optional<Stream> stream_of(const msgs::Skeleton& msg) {
   auto k = tr::skeleton_from_msg(msg);
   if (!k) return std::nullopt;
   Stream s;
-  s.mm_per_unit = eval::millimetres_per_unit(k->length_unit);
+  s.mm_per_unit = kinematics::millimetres_per_unit(k->length_unit);
   s.layout = tr::PoseLayout::of(*k);
   s.frame_time_s = msg.frame_time_s();
   s.skeleton = std::move(*k);

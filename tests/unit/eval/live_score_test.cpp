@@ -37,11 +37,11 @@ PredictionSample window(std::uint64_t first, int m, double base) {
 }
 
 TEST(LiveScoreHelpers, UnitsAndHorizons) {
-  EXPECT_DOUBLE_EQ(millimetres_per_unit("cm"), 10.0);
-  EXPECT_DOUBLE_EQ(millimetres_per_unit("mm"), 1.0);
-  EXPECT_DOUBLE_EQ(millimetres_per_unit("m"), 1000.0);
-  EXPECT_DOUBLE_EQ(millimetres_per_unit("in"), 25.4);
-  EXPECT_THROW(millimetres_per_unit("furlong"), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(kinematics::millimetres_per_unit("cm"), 10.0);
+  EXPECT_DOUBLE_EQ(kinematics::millimetres_per_unit("mm"), 1.0);
+  EXPECT_DOUBLE_EQ(kinematics::millimetres_per_unit("m"), 1000.0);
+  EXPECT_DOUBLE_EQ(kinematics::millimetres_per_unit("in"), 25.4);
+  EXPECT_THROW(kinematics::millimetres_per_unit("furlong"), std::invalid_argument);
   EXPECT_EQ(frames_ahead(100, 1.0 / 30), 3);
   EXPECT_EQ(frames_ahead(200, 1.0 / 30), 6);
   EXPECT_EQ(frames_ahead(333, 1.0 / 30), 10);

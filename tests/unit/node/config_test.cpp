@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "config.hpp"
 #include "process_files.hpp"
@@ -64,6 +65,29 @@ TEST(NodeConfigFile, UnknownOptionsAreNamedAndGoodOnesRead) {
   EXPECT_EQ(c.horizon, 15);
   EXPECT_EQ(c.max_subjects, 7u);
   EXPECT_EQ(c.name, "cfg");
+}
+
+TEST(NodeConfigArgs, UnitsAndUpForTheWindowsPositionsAreReadAndCheckedFromFlagsAndFile) {
+  test::TempDir dir("stylecast-node-config-");
+  const auto path = dir.path() / "node.yaml";
+  std::ofstream(path) << "units: mm\nup: z\n";
+  std::string file = path.string();
+  auto parse = [](std::vector<std::string> args) {
+    args.insert(args.begin(), "stylecast-node");
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    return parse_args(static_cast<int>(argv.size()), argv.data());
+  };
+  const ParsedArgs flags = parse({"--units", "m", "--up", "z"});
+  ASSERT_TRUE(flags.config);
+  EXPECT_EQ(flags.config->units, "m");
+  EXPECT_EQ(flags.config->up, "z");
+  const ParsedArgs from_file = parse({"--config", file, "--units", "cm"});  // the flag overrides the file
+  ASSERT_TRUE(from_file.config);
+  EXPECT_EQ(from_file.config->units, "cm");
+  EXPECT_EQ(from_file.config->up, "z");
+  EXPECT_THROW(parse({"--units", "furlong"}), InputError);
+  EXPECT_THROW(parse({"--up", "x"}), InputError);
 }
 
 }  // namespace

@@ -198,6 +198,46 @@ TEST(ConvertWindow, JointPositionsAreTheForwardKinematicsOfTheFrames) {
   EXPECT_NEAR(sut->joint_positions[2](0, 0), poses(2, 0), 1e-12);
 }
 
+TEST(ConvertWindow, PositionsInAnotherUnitAndUpAxisSaySoAndDecodeBackIntoTheSkeletons) {
+  const kinematics::Skeleton s = sample_skeleton();  // cm, Y up
+  const kinematics::PoseSequence poses = sample_poses(s.joint_count(), 3);
+  const msgs::PredictedWindow msg = window_to_msg(s, poses, 7, 0.05, PositionFrame{"m", 2});
+  EXPECT_EQ(msg.position_unit(), "m");
+  EXPECT_EQ(msg.position_up_axis(), 2u);
+  ASSERT_EQ(msg.root_trajectory_size(), 3 * 3);
+  const int J = s.joint_count();
+  for (int f = 0; f < 3; ++f) {
+    const kinematics::JointPositions p = kinematics::forward_kinematics(s, poses.row(f).transpose());
+    for (int j = 0; j < J; ++j) {  // Y up, cm -> Z up, m: (x, y, z) -> (x, -z, y) / 100
+      EXPECT_NEAR(msg.joint_positions(3 * (f * J + j) + 0), p(j, 0) / 100, 1e-12);
+      EXPECT_NEAR(msg.joint_positions(3 * (f * J + j) + 1), -p(j, 2) / 100, 1e-12);
+      EXPECT_NEAR(msg.joint_positions(3 * (f * J + j) + 2), p(j, 1) / 100, 1e-12);
+    }
+    for (int a = 0; a < 3; ++a)
+      EXPECT_DOUBLE_EQ(msg.root_trajectory(3 * f + a), msg.joint_positions(3 * (f * J + s.translation_joint) + a));
+  }
+  const auto sut = window_from_msg(PoseLayout::of(s), msg);
+  ASSERT_TRUE(sut) << sut.error().message;
+  for (int f = 0; f < 3; ++f)
+    EXPECT_EIGEN_NEAR(sut->joint_positions[f], kinematics::forward_kinematics(s, poses.row(f).transpose()), 1e-9);
+  // The skeleton's own: said by nothing, the root trajectory still there.
+  const msgs::PredictedWindow own = window_to_msg(s, poses, 7, 0.05);
+  EXPECT_TRUE(own.position_unit().empty());
+  EXPECT_EQ(own.position_up_axis(), 0u);
+  EXPECT_EQ(own.root_trajectory_size(), 9);
+  // What a decoder refuses: an unknown unit or axis, a trajectory of the wrong size.
+  msgs::PredictedWindow bad = msg;
+  bad.set_position_unit("furlong");
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kOutOfRange);
+  bad = msg;
+  bad.set_position_up_axis(3);
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kOutOfRange);
+  bad = msg;
+  bad.add_root_trajectory(0.0);
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kSizeMismatch);
+  EXPECT_THROW(window_to_msg(s, poses, 7, 0.05, PositionFrame{"furlong", 0}), std::invalid_argument);
+}
+
 TEST(ConvertWindow, WrongSizedPositionsAreASizeMismatch) {
   const kinematics::Skeleton s = sample_skeleton();
   msgs::PredictedWindow msg = window_to_msg(s, sample_poses(4, 2), 0, 0.05);

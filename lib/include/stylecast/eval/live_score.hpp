@@ -26,10 +26,6 @@
 
 namespace stylecast::eval {
 
-/// Millimetres per length unit: "mm" 1, "cm" 10, "m" 1000, "in" 25.4.
-/// Throws std::invalid_argument for anything else.
-double millimetres_per_unit(std::string_view length_unit);
-
 /// Mean over joints of the Euclidean distance between two J x 3 position sets, in their unit.
 /// @pre same shape, at least one joint (std::invalid_argument otherwise).
 double mean_joint_distance(const kinematics::JointPositions& a, const kinematics::JointPositions& b);

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stylecast/kinematics/rotation.hpp"
@@ -36,5 +37,9 @@ struct Skeleton {
   /// skeleton id that pose messages refer to.
   std::uint64_t stable_id() const;
 };
+
+/// Millimetres per length unit (Skeleton::length_unit): "mm" 1, "cm" 10, "m" 1000, "in" 25.4.
+/// @throws std::invalid_argument for anything else.
+double millimetres_per_unit(std::string_view length_unit);
 
 }  // namespace stylecast::kinematics

@@ -24,6 +24,8 @@ namespace stylecast::transport {
 struct PoseLayout {
   std::uint64_t skeleton_id = 0;
   int joint_count = 0;
+  std::string length_unit = "cm";  ///< the skeleton's (positions in windows are converted back to it)
+  int up_axis = 1;
 
   /// Computes the id (Skeleton::stable_id, a hash over all joints): do it once per stream.
   static PoseLayout of(const kinematics::Skeleton& skeleton);
@@ -53,17 +55,25 @@ msgs::PoseClip clip_to_msg(const PoseLayout& layout, const kinematics::PoseSeque
 /// PoseClip -> poses (frame_count x (3 + 3 J)); the frame time is msg.frame_time_s().
 Result<kinematics::PoseSequence, DecodeFailure> clip_from_msg(const PoseLayout& layout, const msgs::PoseClip& msg);
 
-/// Predicted poses -> PredictedWindow body: first_frame_index, frames (the clip) and
-/// joint_positions (forward kinematics of each frame). The caller sets header,
+/// Predicted poses -> PredictedWindow body: first_frame_index, frames (the clip),
+/// joint_positions (forward kinematics of each frame) and root_trajectory, in `positions`
+/// (std::invalid_argument for an unknown unit or axis). The caller sets header,
 /// first_frame_time, model_id, style and compute_latency.
 /// @pre as clip_to_msg, with the layout of `skeleton`.
+/// Where a window's joint_positions and root_trajectory are expressed (PredictedWindow
+/// position_unit, position_up_axis): empty and 0 are the skeleton's own.
+struct PositionFrame {
+  std::string unit;  ///< "mm", "cm", "m", "in"
+  int up_axis = 0;   ///< 1: Y, 2: Z
+};
+
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
-                                    std::uint64_t first_frame_index, double frame_time_s);
+                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions = {});
 
 /// A PredictedWindow's frames in the canonical layout.
 struct WindowPoses {
   kinematics::PoseSequence poses;                        ///< m x (3 + 3 J)
-  std::vector<kinematics::JointPositions> joint_positions;  ///< m of J x 3, skeleton units
+  std::vector<kinematics::JointPositions> joint_positions;  ///< m of J x 3, the skeleton's units and axes
 };
 
 /// PredictedWindow -> poses and joint positions. Fails when invalid or not of `layout`.
