@@ -54,9 +54,9 @@ void run_bridge(const BridgeOptions& opt) {
               << ": " << opt.prefix << "/prediction/<subject>" << (opt.no_observed ? "" : ", " + opt.prefix + "/observed/<subject>")
               << " (visualization_msgs/MarkerArray, frame " << opt.markers.frame_id << ")" << std::endl;
 
-  live::SubjectStreams streams;
+  live::SubjectStreams streams(opt.max_subjects);  // a flood of subject ids costs bounded memory and publishers
   std::map<std::string, ros::Publisher> publishers;  // by ROS topic
-  std::uint64_t windows = 0, poses = 0, ignored = 0;
+  std::uint64_t windows = 0, poses = 0;
   auto publisher = [&](const std::string& kind, const std::string& subject) -> ros::Publisher& {
     const std::string topic = opt.prefix + "/" + kind + "/" + ros_name(subject);
     auto it = publishers.find(topic);
@@ -73,11 +73,6 @@ void run_bridge(const BridgeOptions& opt) {
     std::optional<tools::Received> r = loop.next();
     if (!r || !r->decoded) continue;
     const tr::Envelope& envelope = *r->decoded;
-    if (tr::is_subject_topic(envelope.topic.kind) && !streams.subjects().count(envelope.topic.name) &&
-        streams.subjects().size() >= opt.max_subjects) {
-      ++ignored;  // a flood of subject ids costs bounded memory and publishers
-      continue;
-    }
     live::StreamUpdate update = streams.add(envelope);
     if (update.kind == live::StreamUpdate::Kind::kPredicted) {
       const auto& window = std::get<msgs::PredictedWindow>(envelope.message);
@@ -97,7 +92,7 @@ void run_bridge(const BridgeOptions& opt) {
   }
   if (!opt.quiet)
     std::cerr << command << ": stopped: " << windows << " windows and " << poses << " poses published on "
-              << publishers.size() << " ROS topics" << (ignored ? ", " + std::to_string(ignored) + " messages of subjects beyond --max-subjects ignored" : "")
+              << publishers.size() << " ROS topics" << (streams.ignored() ? ", " + std::to_string(streams.ignored()) + " messages of subjects beyond --max-subjects ignored" : "")
               << std::endl;
   ros::shutdown();
 }
@@ -122,7 +117,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(stylecast::cli::positive());
   app.add_option("--max-subjects", opt->max_subjects, "Subjects bridged at most (more are ignored and counted)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-observed", opt->no_observed, "Only the predictions, not the observed poses");
   app.add_option("--duration", opt->duration_s, "Seconds to run (default: until Ctrl-C)")->check(stylecast::cli::positive());
   app.add_flag("-q,--quiet", opt->quiet, "No start and end lines on stderr");

@@ -42,12 +42,6 @@ struct EvalBvhOptions {
   bool quiet = false;
 };
 
-bool is_bvh(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext == ".bvh";
-}
-
 /// The files named: a directory gives its *.bvh (sorted), a file itself. With a split, each
 /// directory gives only that part of its split by take (the one the models are trained with).
 std::vector<fs::path> bvh_files(const std::vector<std::string>& inputs, const std::string& split, double test_fraction) {
@@ -66,12 +60,9 @@ std::vector<fs::path> bvh_files(const std::vector<std::string>& inputs, const st
   for (const std::string& input : inputs) {
     std::error_code ec;
     if (fs::is_directory(input, ec)) {
-      std::vector<fs::path> found;
-      for (const auto& entry : fs::directory_iterator(input, ec))
-        if (entry.is_regular_file() && is_bvh(entry.path())) found.push_back(entry.path());
-      std::sort(found.begin(), found.end());
-      if (found.empty()) throw InputError(input, "no .bvh file in this directory");
-      files.insert(files.end(), found.begin(), found.end());
+      const std::vector<data::Take> takes = data::list_takes(input);  // every *.bvh, sorted
+      if (takes.empty()) throw InputError(input, "no .bvh file in this directory");
+      for (const data::Take& t : takes) files.push_back(t.path);
     } else if (fs::is_regular_file(input, ec)) {
       files.push_back(input);
     } else {

@@ -14,6 +14,13 @@ inline const std::filesystem::path kModels = std::filesystem::path(STYLECAST_SOU
 /// The node's default model (Bandai-Namco locomotion).
 inline const std::filesystem::path kModel = kModels / "bandai-locomotion";
 
+/// Skips the running test when the Bandai-Namco takes are not there (a user without the data).
+#define STYLECAST_SKIP_WITHOUT_BANDAI()                                                                      \
+  do {                                                                                                       \
+    if (!std::filesystem::exists(::stylecast::test::kBandai))                                                \
+      GTEST_SKIP() << "motion data not found at " << ::stylecast::test::kBandai << "; run scripts/fetch-data"; \
+  } while (0)
+
 /// A Bandai-Namco take, e.g. take("walk_normal_001").
 inline std::filesystem::path take(const std::string& name) { return kBandai / ("dataset-2_" + name + ".bvh"); }
 

@@ -34,9 +34,18 @@ std::string style_label(const msgs::StyleState& style) {
   }
 }
 
+SubjectStreams::SubjectStreams(std::size_t max_subjects) : max_subjects_(max_subjects) {
+  if (max_subjects_ < 1) throw std::invalid_argument("SubjectStreams: max_subjects must be >= 1");
+}
+
 StreamUpdate SubjectStreams::add(const tr::Envelope& envelope) {
   StreamUpdate update;
   update.subject = envelope.topic.name;
+  if (tr::is_subject_topic(envelope.topic.kind) && subjects_.count(envelope.topic.name) == 0 &&
+      subjects_.size() >= max_subjects_) {
+    ++ignored_;
+    return update;
+  }
   if (const auto* sk = std::get_if<msgs::Skeleton>(&envelope.message)) {
     SubjectStream& stream = subjects_[envelope.topic.name];
     if (stream.skeleton && stream.layout.skeleton_id == sk->stable_id()) return update;  // re-sent, unchanged

@@ -34,7 +34,8 @@ std::string format(const char* f, double v) {
 
 }  // namespace
 
-SceneBuilder::SceneBuilder(SceneOptions options) : options_(std::move(options)), scorer_(options_.scores) {
+SceneBuilder::SceneBuilder(SceneOptions options)
+    : options_(std::move(options)), streams_(options_.max_subjects), scorer_(options_.scores) {
   if (options_.ghost_frames < 1) throw std::invalid_argument("SceneOptions::ghost_frames must be at least 1");
 }
 
@@ -60,11 +61,6 @@ void SceneBuilder::refresh_scores(std::chrono::steady_clock::time_point now) {
 std::optional<foxglove::SceneUpdate> SceneBuilder::add(const transport::Envelope& envelope,
                                                       std::chrono::steady_clock::time_point now,
                                                       std::uint64_t receive_time_ns) {
-  if (transport::is_subject_topic(envelope.topic.kind) && !streams_.subjects().count(envelope.topic.name) &&
-      streams_.subjects().size() >= options_.max_subjects) {
-    ++ignored_;
-    return std::nullopt;
-  }
   live::StreamUpdate update = streams_.add(envelope);
   if (update.kind != live::StreamUpdate::Kind::kObserved && update.kind != live::StreamUpdate::Kind::kPredicted)
     return std::nullopt;

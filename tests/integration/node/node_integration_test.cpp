@@ -105,6 +105,7 @@ class NodeRun {
 };
 
 TEST(NodeIntegration, PredictionsArriveForEverySubjectAndShutdownIsClean) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   // Options from a config file, one of them overridden by a flag.
   TempDir config_dir;
   const fs::path config = config_dir.path() / "node.yaml";
@@ -127,9 +128,17 @@ TEST(NodeIntegration, PredictionsArriveForEverySubjectAndShutdownIsClean) {
     EXPECT_EQ(w.joint_positions_size(), 3 * 22 * 20);
     EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_HISTORY);
     EXPECT_NE(w.model_id().find("bandai-locomotion@"), std::string::npos);
-    // stride 5 from the file: consecutive windows 5 frames apart; the name from the file too.
+    // stride 5 from the file: windows on a grid 5 frames apart (a node that fell behind under
+    // load computes only the newest due window: a step of 10 is a skipped one), most steps 5;
+    // the name from the file too.
     const auto& all = run.windows[s];
-    EXPECT_EQ(all[all.size() - 1].first_frame_index() - all[all.size() - 2].first_frame_index(), 5u);
+    int steps_of_five = 0;
+    for (std::size_t i = 1; i < all.size(); ++i) {
+      const std::uint64_t step = all[i].first_frame_index() - all[i - 1].first_frame_index();
+      EXPECT_EQ(step % 5, 0u) << step;
+      steps_of_five += step == 5;
+    }
+    EXPECT_GE(steps_of_five, 1);
     EXPECT_EQ(w.header().publisher_id(), "cfg-node");
     // World frame of the stream: the predicted root is near the subject's current position.
     EXPECT_GT(std::abs(w.frames().root_positions(1)), 10.0);  // hips height in cm, not canonical 0
@@ -151,6 +160,7 @@ TEST(NodeIntegration, PredictionsArriveForEverySubjectAndShutdownIsClean) {
 }
 
 TEST(NodeIntegration, AStyleSwitchChangesTheWindowsFromTheNextWindowOn) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   // Two nodes on one stream, one with a style library: they predict identically until the
   // preset arrives, then only the one that knows the preset changes its windows.
   TempDir lib;
@@ -326,6 +336,7 @@ TEST(NodeIntegration, AStreamOnAnotherRigsSkeletonIsRetargetedAndItsWindowsComeB
 }
 
 TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   // The model that never saw 'elderly' (models/bandai-locomotion-unseen); the simulator sends
   // walker an elderly demonstration at 3 s. The node adapts in its worker (default
   // --adapt-steps): walker keeps its history style meanwhile, then switches to the adapted
@@ -408,6 +419,7 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
 }
 
 TEST(NodeIntegration, ADemoBeyondTheAdaptedSubjectLimitIsServedWithBAloneAndCounted) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   // --max-adapted 0: no subject may hold an adapted decoder, so the demonstration applies at
   // the next window with b alone, counted as refused, and nothing is adapted.
   TempDir dir;
@@ -436,6 +448,7 @@ TEST(NodeIntegration, ADemoBeyondTheAdaptedSubjectLimitIsServedWithBAloneAndCoun
 }
 
 TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   TempDir out;
   const fs::path summary = out.path() / "summary.json", fault_log = out.path() / "faults.jsonl";
   // The sim starts before the node, whose start (loading the model) takes seconds under ASan and
@@ -508,6 +521,7 @@ TEST(NodeIntegration, EveryInjectedFaultIsSurvivedAndCounted) {
 }
 
 TEST(NodeIntegration, BadInputFromASecondPublisherIsCountedAndDisturbsNoOneElse) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   transport::Context ctx;
   transport::Publisher rogue(ctx, "rogue");
   const std::string rogue_ep = rogue.bind("tcp://127.0.0.1:*");
@@ -605,6 +619,7 @@ TEST(NodeIntegration, MissingOrCorruptModelIsAOneLineErrorNamingTheFile) {
 // by no other; each node says its shard and how many messages of the other shard it ignored.
 // Killing node 1 stops only its subjects; a new node 1 serves them again.
 TEST(NodeIntegration, TwoShardedNodesBehindAProxyServeEverySubjectExactlyOnce) {
+  STYLECAST_SKIP_WITHOUT_BANDAI();
   TempDir dir;
   const fs::path scenario = dir.path() / "crowd.yaml";
   std::vector<std::string> ids;

@@ -7,6 +7,7 @@
 // A subject's frames are converted only once its skeleton (a latched skeleton/<subject>
 // message) has arrived and only while they are of that skeleton; anything else is counted.
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -49,13 +50,22 @@ std::string style_label(const msgs::StyleState& style);
 
 class SubjectStreams {
  public:
+  /// Follows at most `max_subjects` subjects (>= 1): the messages of further ones change
+  /// nothing and are counted (subject ids are chosen by whoever publishes; a flood of them
+  /// costs bounded memory).
+  explicit SubjectStreams(std::size_t max_subjects = std::numeric_limits<std::size_t>::max());
+
   /// Takes one decoded message of the bus. Status and style messages change nothing (kNone).
   StreamUpdate add(const transport::Envelope& envelope);
 
   const std::map<std::string, SubjectStream>& subjects() const { return subjects_; }
+  /// Messages of subjects beyond max_subjects.
+  std::uint64_t ignored() const { return ignored_; }
 
  private:
+  std::size_t max_subjects_;
   std::map<std::string, SubjectStream> subjects_;
+  std::uint64_t ignored_ = 0;
 };
 
 }  // namespace stylecast::live

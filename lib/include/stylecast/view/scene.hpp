@@ -57,7 +57,7 @@ class SceneBuilder {
 
   const live::SubjectStreams& streams() const { return streams_; }
   /// Messages ignored because max_subjects were already followed.
-  std::uint64_t ignored_subjects() const { return ignored_; }
+  std::uint64_t ignored_subjects() const { return streams_.ignored(); }
 
  private:
   struct Subject {
@@ -74,7 +74,6 @@ class SceneBuilder {
   eval::LiveScorer scorer_;
   std::map<std::string, Subject> subjects_;
   std::chrono::steady_clock::time_point scores_at_{};
-  std::uint64_t ignored_ = 0;
 };
 
 }  // namespace stylecast::view
