@@ -128,17 +128,14 @@ TEST(NodeIntegration, PredictionsArriveForEverySubjectAndShutdownIsClean) {
     EXPECT_EQ(w.joint_positions_size(), 3 * 22 * 20);
     EXPECT_EQ(w.style().source(), msgs::STYLE_SOURCE_HISTORY);
     EXPECT_NE(w.model_id().find("bandai-locomotion@"), std::string::npos);
-    // stride 5 from the file: windows on a grid 5 frames apart (a node that fell behind under
-    // load computes only the newest due window: a step of 10 is a skipped one), most steps 5;
-    // the name from the file too.
+    // stride 5 from the file: windows 5 frames apart, most of them (a window is computed from
+    // the frames there when the loop gets to it: one frame late under load makes steps of 4
+    // and 6, and a node behind computes only the newest due window); the name from the file too.
     const auto& all = run.windows[s];
-    int steps_of_five = 0;
-    for (std::size_t i = 1; i < all.size(); ++i) {
-      const std::uint64_t step = all[i].first_frame_index() - all[i - 1].first_frame_index();
-      EXPECT_EQ(step % 5, 0u) << step;
-      steps_of_five += step == 5;
-    }
-    EXPECT_GE(steps_of_five, 1);
+    std::size_t steps_of_five = 0;
+    for (std::size_t i = 1; i < all.size(); ++i)
+      steps_of_five += all[i].first_frame_index() - all[i - 1].first_frame_index() == 5;
+    EXPECT_GE(2 * steps_of_five, all.size() - 1) << steps_of_five << " of " << all.size() - 1 << " steps of 5 frames";
     EXPECT_EQ(w.header().publisher_id(), "cfg-node");
     // World frame of the stream: the predicted root is near the subject's current position.
     EXPECT_GT(std::abs(w.frames().root_positions(1)), 10.0);  // hips height in cm, not canonical 0
