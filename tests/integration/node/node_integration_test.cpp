@@ -332,6 +332,30 @@ TEST(NodeIntegration, AStreamOnAnotherRigsSkeletonIsRetargetedAndItsWindowsComeB
   EXPECT_LT(worst, 1e-3) << "cm, over " << compared << " windows";
 }
 
+TEST(NodeIntegration, AnH36mStreamAt50HzDrivesTheLocomotionModelAndGetsWindowsOnItsSkeletonAndRate) {
+  // H3.6M's 32 joints at its 50 Hz into the Bandai-Namco locomotion model (22 joints, 30 fps):
+  // mapped by what the joint names mean, resampled, and the windows come back on H3.6M's
+  // skeleton at 50 Hz. (Not scored: H3.6M's files carry no path across the floor, which the
+  // locomotion model predicts.)
+  const fs::path walking = kData / "h36m" / "S5" / "walking_1.txt";
+  if (!fs::exists(walking)) GTEST_SKIP() << "absent: " << walking;
+  NodeRun run({"--h36m", walking.string(), "--h36m-fps", "50", "--loop", "--subject", "h36m"}, {"--stride", "5"});
+  ASSERT_TRUE(run.receive_until([&] { return run.windows["h36m"].size() >= 5; }, 20s)) << run.node_log();
+  for (const msgs::PredictedWindow& w : run.windows["h36m"]) {
+    EXPECT_FALSE(transport::validate(w).has_value());
+    EXPECT_EQ(w.frames().joint_count(), 32u);
+    EXPECT_NEAR(w.frames().frame_time_s(), 0.02, 1e-9);
+    // The window's 10 model frames (1/3 s) at 50 Hz, from the stream's newest frame on: 15 or
+    // 16 frames by where that falls between two model frames.
+    EXPECT_GE(w.frames().frame_count(), 15u);
+    EXPECT_LE(w.frames().frame_count(), 16u);
+  }
+  const std::string log = run.node_log();
+  EXPECT_NE(log.find("retargeted onto the model's skeleton"), std::string::npos) << log;
+  EXPECT_NE(log.find("50 fps resampled to the model's 30 fps"), std::string::npos) << log;
+  EXPECT_TRUE(run.rejected.empty()) << run.rejected.front();
+}
+
 TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
   STYLECAST_SKIP_WITHOUT_BANDAI();
   // The model that never saw 'elderly' (models/bandai-locomotion-unseen); the simulator sends
