@@ -57,16 +57,16 @@ TEST(Ros1Bridge, RostopicEchoReceivesTheWindowsJointPositionsAsAMarkerArray) {
   listener.connect(node_ep);
   listener.subscribe_prefix("prediction/");
 
-  // The bridge refuses to start without a master (exit 1): start it again until rosmaster,
-  // which takes a second or so to listen, answers.
-  ChildProcess* bridge = nullptr;
+  // The bridge refuses to start without a master (exit 1), and rosmaster takes a second or so
+  // (more under ASan) to listen: wait until its port accepts, then start the bridge once.
+  const int master_port = std::stoi(master.substr(master.rfind(':') + 1));
   const auto master_by = std::chrono::steady_clock::now() + 30s;
-  for (;;) {
-    bridge = &procs.start("bridge", {(kBin / "stylecast-ros1").string(), "--sub", node_ep, sim_ep});
-    std::this_thread::sleep_for(500ms);
-    if (!bridge->wait_for_exit(0ms).has_value() || std::chrono::steady_clock::now() > master_by) break;
+  while (!tcp_port_accepts(master_port) && std::chrono::steady_clock::now() < master_by) {
+    ASSERT_FALSE(procs["master"].wait_for_exit(0ms).has_value()) << procs.log("master");
+    std::this_thread::sleep_for(50ms);
   }
-  ASSERT_FALSE(bridge->wait_for_exit(0ms).has_value()) << procs.log("bridge") << procs.log("master");
+  ASSERT_TRUE(tcp_port_accepts(master_port)) << "rosmaster does not listen on " << master << "\n" << procs.log("master");
+  ChildProcess* bridge = &procs.start("bridge", {(kBin / "stylecast-ros1").string(), "--sub", node_ep, sim_ep});
   const auto publishing_by = std::chrono::steady_clock::now() + 30s;
   while (procs.log("bridge").find("publishing /stylecast/prediction/walker") == std::string::npos &&
          std::chrono::steady_clock::now() < publishing_by) {
