@@ -35,7 +35,7 @@ constexpr const char* kDescription =
 
 constexpr const char* kFooter =
     "Config file (--config): YAML with the long flag names as keys (sub: [..], pub: .., model: ..,\n"
-    "window, horizon, stride, subjects: [..], style-library, joint-map, units, up, name, subject-timeout,\n"
+    "window, horizon, stride, subjects: [..], style-library, joint-map, units, up, spread, name, subject-timeout,\n"
     "max-bridge, status-period, threads, log-period, endpoint-file, max-message-bytes, max-subjects,\n"
     "pub-hwm, quiet);\n"
     "flags override it.\n"
@@ -189,6 +189,7 @@ NodeConfig load_config_file(const std::string& path, NodeConfig c) {
     read(path, root, "joint-map", c.joint_map, known);
     read(path, root, "units", c.units, known);
     read(path, root, "up", c.up, known);
+    read(path, root, "spread", c.spread, known);
     read(path, root, "subject-timeout", c.subject_timeout_s, known);
     read(path, root, "max-bridge", c.max_bridge_frames, known);
     read(path, root, "status-period", c.status_period_s, known);
@@ -299,6 +300,11 @@ ParsedArgs parse_args(int argc, char** argv) {
                  "Serve only the subjects of shard I of N (FNV-1a of the subject id modulo N; N nodes with "
                  "0/N .. N-1/N behind one stylecast proxy serve every subject once; default 0/1: all)")
       ->type_name("I/N");
+  bool spread = false;
+  app.add_flag("--spread", spread,
+               "A per-joint spread with every window (PredictedWindow.joint_spread): each window rolled out "
+               "again under the K styles of the model's spread.json, the true position within 2 sigma "
+               "95% of the time on the takes it was calibrated on; costs K + 1 rollouts a window");
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors on stderr");
   std::optional<std::string> curve_key, allow_publishers, allow_subscribers;
   const std::string security = "CURVE security (docs/security.md)";
@@ -340,6 +346,7 @@ ParsedArgs parse_args(int argc, char** argv) {
   if (log_period) c.log_period_s = *log_period;
   if (!subjects.empty()) c.subjects = subjects;
   if (quiet) c.quiet = true;
+  if (spread) c.spread = true;
   if (max_bytes) c.max_message_bytes = *max_bytes;
   if (max_subjects) c.max_subjects = *max_subjects;
   if (pub_hwm) c.pub_hwm = *pub_hwm;

@@ -24,6 +24,7 @@ struct NodeConfig {
   std::string joint_map;              ///< YAML: model joint -> stream joint (streams on another skeleton)
   std::string units;                  ///< the windows' positions in this unit (mm, cm, m, in); empty: the skeleton's
   std::string up;                     ///< ... with this axis up (y, z); empty: the skeleton's
+  bool spread = false;                ///< a per-joint spread with every window (the model's spread.json)
   double subject_timeout_s = 5.0;
   int max_bridge_frames = 5;
   double status_period_s = 1.0;

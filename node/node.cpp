@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <filesystem>
 #include <optional>
 
 #include "stylecast/common/atomic_file.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/kinematics/joint_map_file.hpp"
 #include "stylecast/model/parameters.hpp"
+#include "stylecast/model/spread_calibration.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
 #include "stylecast/runtime/log.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
@@ -63,6 +66,7 @@ struct ModelSide {
   std::shared_ptr<const runtime::Predictor> predictor;
   std::unique_ptr<runtime::StyleAdapter> adapter;
   runtime::StyleLibrary library;
+  std::shared_ptr<const model::SpreadCalibration> spread;  ///< --spread
 };
 
 ModelSide load_model_side(const NodeConfig& cfg) {
@@ -78,6 +82,13 @@ ModelSide load_model_side(const NodeConfig& cfg) {
       side.adapter = std::make_unique<runtime::StyleAdapter>(side.predictor, ao);
     }
     if (!cfg.style_library.empty()) side.library = runtime::StyleLibrary::load(cfg.style_library, *side.predictor);
+    if (cfg.spread) {
+      auto spread = model::read_spread_calibration(cfg.model, side.predictor->latent());
+      if (std::abs(spread.frame_time_s - side.predictor->frame_time_s()) > 1e-6)
+        throw InputError((std::filesystem::path(cfg.model) / model::kSpreadFile).string(),
+                         "calibrated at another frame time than the model's");
+      side.spread = std::make_shared<const model::SpreadCalibration>(std::move(spread));
+    }
   } catch (const InputError&) {
     throw;
   } catch (const std::exception& e) {  // what the network's construction says: about this model
@@ -86,8 +97,9 @@ ModelSide load_model_side(const NodeConfig& cfg) {
   return side;
 }
 
-runtime::TrackerOptions tracker_options(const NodeConfig& cfg) {
+runtime::TrackerOptions tracker_options(const NodeConfig& cfg, const ModelSide& side) {
   runtime::TrackerOptions topt;
+  topt.spread = side.spread;
   topt.window = cfg.window;
   topt.horizon = cfg.horizon;
   topt.stride = cfg.stride;
@@ -146,7 +158,7 @@ struct Node::Impl {
   explicit Impl(const NodeConfig& config)
       : cfg(config),
         side(load_model_side(cfg)),
-        tracker(*side.predictor, tracker_options(cfg), &side.library),
+        tracker(*side.predictor, tracker_options(cfg, side), &side.library),
         log(std::chrono::milliseconds(static_cast<long>(cfg.log_period_s * 1000))),
         security(start_security(cfg, context)),
         sub(context, subscriber_options(cfg, security)),
@@ -183,7 +195,9 @@ struct Node::Impl {
                       "stylecast-node '" + cfg.name + "': model " + predictor.model_id() + " (" + cfg.model + ", " +
                           predictor.backend() + "), m " + std::to_string(m) + ", horizon " +
                           std::to_string(tracker.horizon()) + ", stride " + std::to_string(tracker.stride()) + ", " +
-                          std::to_string(side.library.size()) + " preset(s); publishing on " + endpoint +
+                          std::to_string(side.library.size()) + " preset(s)" +
+                          (side.spread ? ", spread from " + std::to_string(side.spread->samples()) + " samples" : std::string()) +
+                          "; publishing on " + endpoint +
                           ", subscribed to " + std::to_string(cfg.sub.size()) + " endpoint(s)" +
                           (cfg.shard_count > 1 ? ", shard " + std::to_string(cfg.shard_index) + "/" +
                                                      std::to_string(cfg.shard_count)

@@ -44,7 +44,7 @@ stylecast_unit_tests(eval stylecast_eval)
 stylecast_unit_tests(model stylecast_model stylecast_train)  # the model tests train small models
 stylecast_unit_tests(train stylecast_train)
 target_link_libraries(test_model PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB)  # edits model.json, weights.bin
-stylecast_unit_tests(tools stylecast_data)
+stylecast_unit_tests(tools stylecast_data stylecast_model_core)
 if(TARGET test_tools)
   # The tools tests run build/bin/stylecast and read its --json output.
   add_dependencies(test_tools stylecast)

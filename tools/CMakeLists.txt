@@ -9,12 +9,12 @@ target_include_directories(stylecast_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(stylecast_cli PUBLIC stylecast_transport CLI11::CLI11)
 set(front_sources main.cpp bvh_cmd.cpp topic_cmd.cpp score_cmd.cpp launch_cmd.cpp render_cmd.cpp
                   keygen_cmd.cpp proxy_cmd.cpp bag_cmd.cpp view_cmd.cpp)
-set(ml_sources ml_main.cpp eval_cmd.cpp eval_bvh_cmd.cpp style_eval_cmd.cpp train_cmd.cpp predict_cmd.cpp model_cmd.cpp)
+set(ml_sources ml_main.cpp eval_cmd.cpp eval_bvh_cmd.cpp eval_spread_cmd.cpp style_eval_cmd.cpp train_cmd.cpp predict_cmd.cpp model_cmd.cpp)
 add_executable(stylecast ${front_sources})
 target_link_libraries(stylecast PRIVATE stylecast_cli stylecast_view stylecast_bag stylecast_render stylecast_launch stylecast_eval stylecast_transport
                                         stylecast_data stylecast_motion CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_executable(stylecast-ml ${ml_sources})
-target_link_libraries(stylecast-ml PRIVATE stylecast_cli yaml-cpp stylecast_train stylecast_model stylecast_eval stylecast_render stylecast_data
+target_link_libraries(stylecast-ml PRIVATE stylecast_cli yaml-cpp stylecast_train stylecast_runtime stylecast_model stylecast_eval stylecast_render stylecast_data
                                            stylecast_motion CLI11::CLI11 nlohmann_json::nlohmann_json)
 add_dependencies(stylecast stylecast-ml)
 # stylecast launch: where ${data} looks (the same root the tests use, then data/ from scripts/fetch-data).

@@ -30,6 +30,7 @@ void add_eval_bvh_command(CLI::App& app);  // stylecast eval bvh DIR|FILE... --m
 void add_train_commands(CLI::App& app);    // stylecast train --config FILE.yaml, train-classifier
 void add_predict_commands(CLI::App& app);  // stylecast predict --model DIR --context FILE ...
 void add_style_eval_commands(CLI::App& app);  // stylecast eval style (after add_eval_commands)
+void add_eval_spread_command(CLI::App& app);  // stylecast eval spread (after add_eval_commands)
 void add_model_commands(CLI::App& app);    // stylecast model export DIR...
 
 }  // namespace stylecast::tools

@@ -25,7 +25,7 @@ struct MlCommand {
 constexpr std::array<MlCommand, 5> kMlCommands{{
     {"train", "Train a motion model from a configuration file (stylecast-ml)"},
     {"train-classifier", "Train the style classifier of `stylecast eval style` (stylecast-ml)"},
-    {"eval", "Benchmarks: Human3.6M error, style imitation, your own BVH takes (stylecast-ml)"},
+    {"eval", "Benchmarks: Human3.6M error, style imitation, your own BVH takes, the spread (stylecast-ml)"},
     {"predict", "Predict or generate motion with a trained model (stylecast-ml)"},
     {"model", "Model directories: export the weights for the node (stylecast-ml)"},
 }};

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   stylecast::tools::add_train_commands(app);
   stylecast::tools::add_predict_commands(app);
   stylecast::tools::add_style_eval_commands(app);
+  stylecast::tools::add_eval_spread_command(app);
   stylecast::tools::add_model_commands(app);
   return stylecast::tools::run_app(app, argc, argv);
 }

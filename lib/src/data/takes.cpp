@@ -129,6 +129,11 @@ TakeSplit split_takes(const std::vector<Take>& takes, const TakeSplitOptions& op
   return split;
 }
 
+bool is_validation_take(std::string_view file_name, double fraction) {
+  const double u = static_cast<double>(fnv1a64(file_name, fnv1a64("validation:")) >> 11) / 9007199254740992.0;
+  return u < fraction;
+}
+
 kinematics::PoseClip load_take(const Take& take) { return bvh::to_pose_clip(bvh::read_file(take.path)); }
 
 }  // namespace stylecast::data

@@ -127,7 +127,15 @@ struct EigenNetwork {
   }
 
   /// Mean of q_phi(b | demo) over the first demo_length frames (pose_dim wide, >= 2 frames).
-  Eigen::VectorXf encode_behavior(const PoseSequence& demo_in) const {
+  Eigen::VectorXf encode_behavior(const PoseSequence& demo_in) const { return behavior_stats(demo_in).head(info_.config.latent); }
+  /// Its mean and standard deviation (the head gives [mean ; log variance]).
+  void encode_posterior(const PoseSequence& demo_in, VecF& mean, VecF& stddev) const {
+    const VecF stats = behavior_stats(demo_in);
+    const int Z = info_.config.latent;
+    mean = stats.head(Z);
+    stddev = (0.5f * stats.segment(Z, Z).array()).exp().matrix();
+  }
+  VecF behavior_stats(const PoseSequence& demo_in) const {
     if (demo_in.cols() != info_.pose_dim() || demo_in.rows() < 2 || !demo_in.allFinite())
       throw std::invalid_argument("encode_behavior: needs >= 2 finite frames of " + std::to_string(info_.pose_dim()) +
                                   " values");
@@ -140,8 +148,7 @@ struct EigenNetwork {
       x.tail(D_) = velocity_features(M.col(t > 0 ? t - 1 : 0), M.col(t));
       behavior_.step(x, h, gi, gh);
     }
-    const VecF stats = behavior_head_w_ * h.col(0) + behavior_head_b_;
-    return stats.head(info_.config.latent);
+    return behavior_head_w_ * h.col(0) + behavior_head_b_;
   }
 
   VecF modelled(const Eigen::Ref<const Eigen::VectorXd>& pose) const {

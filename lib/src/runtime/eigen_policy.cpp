@@ -62,6 +62,11 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
   }
 
   Eigen::VectorXf encode_behavior(const PoseSequence& demo) const override { return EigenNetwork::encode_behavior(demo); }
+  StylePosterior encode_posterior(const PoseSequence& demo) const override {
+    StylePosterior p;
+    EigenNetwork::encode_posterior(demo, p.mean, p.stddev);
+    return p;
+  }
 
   AdaptedPredictor adapt(const PoseSequence& demo, const model::AdaptOptions& options) const override {
     NetworkAdaptation a = adapt_network(*this, demo, options);

@@ -32,4 +32,11 @@ std::string model_id_for(const std::string& model_dir) {
   return name + "@" + hash;
 }
 
+StylePosterior Predictor::encode_posterior(const PoseSequence& demo) const {
+  StylePosterior p;
+  p.mean = encode_behavior(demo);
+  p.stddev = Eigen::VectorXf::Zero(p.mean.size());
+  return p;
+}
+
 }  // namespace stylecast::runtime

@@ -10,6 +10,7 @@
 #include "stylecast/common/fnv1a.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/kinematics/rotation.hpp"
+#include "stylecast/runtime/spread.hpp"
 
 namespace stylecast::runtime {
 namespace {
@@ -574,7 +575,11 @@ void SubjectTracker::apply_adaptations() {
 
 std::vector<ComputedWindow> SubjectTracker::compute_due() {
   apply_adaptations();
+  const model::SpreadCalibration* spread = options_.spread.get();
+  const std::size_t per_subject = 1 + (spread ? static_cast<std::size_t>(spread->samples()) : 0);
   std::vector<SubjectState*> batch;
+  // Each subject's rollouts: its style, then the spread's samples (rollouts[i] for batch[i]).
+  std::vector<std::vector<Eigen::VectorXf>> sample_styles;
   std::vector<const PredictorState*> states;
   std::vector<const Eigen::VectorXf*> styles;
   for (auto& [id, s] : subjects_) {
@@ -588,12 +593,19 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
     s.windows_skipped += static_cast<std::uint64_t>(s.windows_due - 1);
     s.windows_due = 0;
     batch.push_back(&s);
-    if (s.style.adapted) continue;  // its own decoder: rolled out alone below
-    states.push_back(s.policy.get());
-    styles.push_back(&s.style.b);
+    sample_styles.push_back(spread ? spread_styles(s.style.b, *spread) : std::vector<Eigen::VectorXf>{});
   }
   std::vector<ComputedWindow> out;
   if (batch.empty()) return out;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    if (batch[i]->style.adapted) continue;  // its own decoder: rolled out alone below
+    states.push_back(batch[i]->policy.get());
+    styles.push_back(&batch[i]->style.b);
+    for (const auto& b : sample_styles[i]) {
+      states.push_back(batch[i]->policy.get());
+      styles.push_back(&b);
+    }
+  }
   std::vector<PoseSequence> predicted;
   try {
     if (!states.empty()) predictor_.rollout_batch(states, styles, horizon_, predicted);
@@ -605,20 +617,33 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
   for (std::size_t i = 0; i < batch.size(); ++i) {
     SubjectState& s = *batch[i];
     try {
-      PoseSequence poses;
-      if (s.style.adapted)
-        poses = s.style.adapted->rollout(*s.policy, s.style.b, horizon_);
-      else if (predicted.size() == states.size())
-        poses = std::move(predicted[batched++]);
-      else
-        poses = predictor_.rollout(*s.policy, s.style.b, horizon_);
+      std::vector<PoseSequence> rollouts;  // the window, then its samples
+      if (s.style.adapted || predicted.size() != states.size()) {
+        const Predictor& p = s.style.adapted ? *s.style.adapted : predictor_;
+        std::vector<const PredictorState*> own(per_subject, s.policy.get());
+        std::vector<const Eigen::VectorXf*> own_styles{&s.style.b};
+        for (const auto& b : sample_styles[i]) own_styles.push_back(&b);
+        p.rollout_batch(own, own_styles, horizon_, rollouts);
+      } else {
+        for (std::size_t k = 0; k < per_subject; ++k) rollouts.push_back(std::move(predicted[batched++]));
+      }
+      for (PoseSequence& poses : rollouts) {
+        if (s.stream_frame_time_s > 0) poses = at_stream_rate(s, poses);
+        if (s.to_subject) poses = s.to_subject->apply_poses(poses);
+      }
       ComputedWindow w;
       w.subject = s.id;
       w.skeleton = &*s.skeleton;
-      if (s.stream_frame_time_s > 0) poses = at_stream_rate(s, poses);
-      w.poses = s.to_subject ? s.to_subject->apply_poses(poses) : std::move(poses);
-      w.first_frame_index = *s.last_frame_index + 1;
       w.frame_time_s = s.stream_frame_time_s > 0 ? s.stream_frame_time_s : predictor_.frame_time_s();
+      if (spread) {
+        const auto published = window_positions(*s.skeleton, rollouts[0]);
+        std::vector<std::vector<kinematics::JointPositions>> samples;
+        for (std::size_t k = 1; k < rollouts.size(); ++k) samples.push_back(window_positions(*s.skeleton, rollouts[k]));
+        w.spread = sample_spread(published, samples);
+        apply_spread_scale(w.spread, *spread, w.frame_time_s);
+      }
+      w.poses = std::move(rollouts[0]);
+      w.first_frame_index = *s.last_frame_index + 1;
       w.capture_time = s.last_capture_time;
       w.model_id = predictor_.model_id();
       w.style = s.style;

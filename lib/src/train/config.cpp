@@ -253,11 +253,7 @@ TrainingData load_training_data(const TrainerConfig& config) {
         ++short_takes;
         continue;
       }
-      // Validation takes by a salted hash of the name: the test split already took the
-      // lowest plain hashes of every group.
-      const double u =
-          static_cast<double>(fnv1a64(take.file_name, fnv1a64("validation:")) >> 11) / 9007199254740992.0;
-      const bool val = u < d.bvh_val_fraction;
+      const bool val = data::is_validation_take(take.file_name, d.bvh_val_fraction);
       (val ? out.validation : out.train).push_back({take.file_name, clip.poses});
     }
     summary << "bvh " << d.dir.string() << ": " << takes.size() << " takes, " << split.train.size() << " train / "

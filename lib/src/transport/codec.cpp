@@ -373,6 +373,15 @@ std::optional<DecodeFailure> internal::check_window_poses(const msgs::PredictedW
       return p;
     if (auto p = check_all_finite(m.root_trajectory(), "root_trajectory")) return p;
   }
+  if (m.joint_spread_size() != 0) {
+    if (auto p = check_size(m.joint_spread(), 1ull * m.frames().joint_count() * m.frames().frame_count(), "joint_spread",
+                            "joint_count * frame_count"))
+      return p;
+    if (auto p = check_all_finite(m.joint_spread(), "joint_spread")) return p;
+    for (int i = 0; i < m.joint_spread_size(); ++i)
+      if (m.joint_spread(i) < 0)
+        return problem(DecodeError::kOutOfRange, "joint_spread[" + std::to_string(i) + "] is negative");
+  }
   return std::nullopt;
 }
 

@@ -273,7 +273,8 @@ PositionChange position_change(const std::string& from_unit, int from_up, const 
 }  // namespace
 
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
-                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions) {
+                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions,
+                                    const Eigen::MatrixXd& spread) {
   const PoseLayout layout = PoseLayout::of(skeleton);
   const PositionChange change = position_change(skeleton.length_unit, skeleton.up_axis, positions.unit, positions.up_axis);
   const Eigen::Matrix3d M = change.scale * change.rotation;
@@ -294,6 +295,14 @@ msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const 
       if (j == skeleton.translation_joint)
         for (int a = 0; a < 3; ++a) root->Add(p[a]);
     }
+  }
+  if (spread.size() > 0) {
+    if (spread.rows() != predicted.rows() || spread.cols() != layout.joint_count)
+      throw std::invalid_argument("window_to_msg: the spread is not frames x joints");
+    auto* sigma = msg.mutable_joint_spread();
+    sigma->Reserve(static_cast<int>(spread.size()));
+    for (Eigen::Index f = 0; f < spread.rows(); ++f)
+      for (Eigen::Index j = 0; j < spread.cols(); ++j) sigma->Add(change.scale * spread(f, j));
   }
   return msg;
 }
@@ -318,6 +327,11 @@ Result<WindowPoses, DecodeFailure> window_from_msg(const PoseLayout& layout, con
       for (int a = 0; a < 3; ++a) p_W(j, a) = msg.joint_positions(3 * (f * joints + j) + a);
     if (!as_is) p_W = (p_W * back.transpose()).eval();
     out.joint_positions.push_back(std::move(p_W));
+  }
+  if (msg.joint_spread_size() > 0) {
+    out.joint_spread.resize(frames, joints);
+    for (int f = 0; f < frames; ++f)
+      for (int j = 0; j < joints; ++j) out.joint_spread(f, j) = msg.joint_spread(f * joints + j) / change.scale;
   }
   return out;
 }

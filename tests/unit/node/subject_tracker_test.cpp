@@ -2,6 +2,7 @@
 // style switches, timeouts, and that one subject's bad input leaves the others alone.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 #include <set>
 
@@ -107,6 +108,44 @@ TEST_F(TrackerTest, StrideOneGivesAWindowPerFrameAndHorizonRollsOut) {
     ASSERT_EQ(w.size(), 1u) << "frame " << f;
     EXPECT_EQ(w[0].window.frames().frame_count(), 5u);
   }
+}
+
+TEST_F(TrackerTest, WithASpreadCalibrationEveryWindowCarriesSigmaFromItsStyleSamples) {
+  // The fake moves the root by b per frame: a sample under b + o is |o| (f + 1) away from the
+  // window at frame f, for both joints (the spine rides on the root). Offsets +-0.5: the RMS
+  // distance is 0.5 (f + 1), s = that / sqrt(3); sigma = scale[f] * s (the last scale beyond).
+  auto calibration = std::make_shared<model::SpreadCalibration>();
+  calibration->latent_offsets = {Eigen::VectorXf::Constant(1, 0.5f), Eigen::VectorXf::Constant(1, -0.5f)};
+  calibration->scale = {2.0, 3.0};
+  calibration->frame_time_s = predictor.frame_time_s();
+  TrackerOptions o = options();
+  o.horizon = 4;
+  o.spread = calibration;
+  WireTracker sut(predictor, o);
+  sut.on_skeleton(skeleton_msg("S1"), t0);
+  feed(sut, "S1", 1, 2);
+  const int before = predictor.rollouts;
+  auto w = sut.compute_due();
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(predictor.rollouts - before, 3) << "the window and its two samples";
+  const auto& win = w[0].window;
+  ASSERT_EQ(win.joint_spread_size(), 4 * 2);
+  for (int f = 0; f < 4; ++f)
+    for (int j = 0; j < 2; ++j)
+      EXPECT_NEAR(win.joint_spread(f * 2 + j), (f == 0 ? 2.0 : 3.0) * 0.5 * (f + 1) / std::sqrt(3.0), 1e-5)
+          << "frame " << f << " joint " << j;
+  // The window itself is the one without samples.
+  TrackerOptions plain = options();
+  plain.horizon = 4;
+  WireTracker reference(predictor, plain);
+  reference.on_skeleton(skeleton_msg("S1"), t0);
+  feed(reference, "S1", 1, 2);
+  auto r = reference.compute_due();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].window.joint_spread_size(), 0);
+  ASSERT_EQ(r[0].window.joint_positions_size(), win.joint_positions_size());
+  for (int i = 0; i < win.joint_positions_size(); ++i)
+    EXPECT_EQ(r[0].window.joint_positions(i), win.joint_positions(i));
 }
 
 TEST_F(TrackerTest, FallingBehindComputesOnlyTheNewestWindowAndCountsSkipped) {

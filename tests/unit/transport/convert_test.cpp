@@ -238,6 +238,32 @@ TEST(ConvertWindow, PositionsInAnotherUnitAndUpAxisSaySoAndDecodeBackIntoTheSkel
   EXPECT_THROW(window_to_msg(s, poses, 7, 0.05, PositionFrame{"furlong", 0}), std::invalid_argument);
 }
 
+TEST(ConvertWindow, ASpreadTravelsInThePositionUnitAndDecodesBackIntoTheSkeletons) {
+  const kinematics::Skeleton s = sample_skeleton();  // cm
+  const kinematics::PoseSequence poses = sample_poses(s.joint_count(), 3);
+  const int J = s.joint_count();
+  Eigen::MatrixXd spread(3, J);
+  for (int f = 0; f < 3; ++f)
+    for (int j = 0; j < J; ++j) spread(f, j) = 1.0 + f + 0.1 * j;
+  const msgs::PredictedWindow msg = window_to_msg(s, poses, 7, 0.05, PositionFrame{"m", 2}, spread);
+  ASSERT_EQ(msg.joint_spread_size(), 3 * J);
+  for (int f = 0; f < 3; ++f)
+    for (int j = 0; j < J; ++j) EXPECT_NEAR(msg.joint_spread(f * J + j), spread(f, j) / 100, 1e-12);  // cm -> m
+  const auto sut = window_from_msg(PoseLayout::of(s), msg);
+  ASSERT_TRUE(sut) << sut.error().message;
+  EXPECT_EIGEN_NEAR(sut->joint_spread, spread, 1e-12);
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), window_to_msg(s, poses, 7, 0.05))->joint_spread.size(), 0);
+  msgs::PredictedWindow bad = msg;
+  bad.add_joint_spread(0.0);
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kSizeMismatch);
+  bad = msg;
+  bad.set_joint_spread(1, -0.5);
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kOutOfRange);
+  bad.set_joint_spread(1, std::nan(""));
+  EXPECT_EQ(window_from_msg(PoseLayout::of(s), bad).error().error, DecodeError::kNonFinite);
+  EXPECT_THROW(window_to_msg(s, poses, 7, 0.05, {}, Eigen::MatrixXd::Ones(2, J)), std::invalid_argument);
+}
+
 TEST(ConvertWindow, WrongSizedPositionsAreASizeMismatch) {
   const kinematics::Skeleton s = sample_skeleton();
   msgs::PredictedWindow msg = window_to_msg(s, sample_poses(4, 2), 0, 0.05);

@@ -82,6 +82,11 @@ struct TakeSplit {
 /// @throws std::invalid_argument unless 0 <= test_fraction <= 1.
 TakeSplit split_takes(const std::vector<Take>& takes, const TakeSplitOptions& options = {});
 
+/// Whether a take of the train split is one of the trainer's validation takes: a salted hash
+/// of its file name below `fraction` (the test split took the lowest plain hashes of each
+/// group). One rule for the trainer, the classifier and `eval spread`.
+bool is_validation_take(std::string_view file_name, double fraction);
+
 /// Reads the take's BVH file and converts it to canonical pose vectors.
 /// @throws InputError naming the file when it cannot be read or parsed.
 kinematics::PoseClip load_take(const Take& take);

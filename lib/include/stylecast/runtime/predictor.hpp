@@ -30,6 +30,11 @@ class PredictorState {
 
 class Predictor;
 
+/// q_phi(b | clip), the behavior encoder's posterior: its mean and standard deviation.
+struct StylePosterior {
+  Eigen::VectorXf mean, stddev;
+};
+
 /// What Predictor::adapt produced: a predictor of the adapted copy of the network and its b.
 struct AdaptedPredictor {
   std::unique_ptr<Predictor> predictor;
@@ -84,6 +89,8 @@ class Predictor {
   virtual void observe(PredictorState& state, const Eigen::Ref<const Eigen::VectorXd>& pose) const = 0;
   /// Mean of the style latent of a clip (>= 2 frames).
   virtual Eigen::VectorXf encode_behavior(const PoseSequence& demo) const = 0;
+  /// The whole posterior of a clip; the default knows only the mean (stddev zero).
+  virtual StylePosterior encode_posterior(const PoseSequence& demo) const;
   /// `frames` future poses. @pre state.frames_observed() >= 1
   virtual PoseSequence rollout(const PredictorState& state, const Eigen::VectorXf& b, int frames) const = 0;
   /// Test-time adaptation to a demonstration (model::AdaptOptions, docs/MODEL.md): a copy of

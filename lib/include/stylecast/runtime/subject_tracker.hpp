@@ -35,6 +35,9 @@
 //    subjects (no burst of encodings on one frame). The clip is taken as that frame arrives
 //    and encoded when the next window is computed, so a node that falls behind encodes the
 //    same frames. Encoded at once when a window is due without one.
+//  - Spread (TrackerOptions::spread): every window is rolled out again under the calibration's
+//    K styles (in the same batch), each sample brought onto the subject's skeleton and rate as
+//    the window is, and sigma per joint and frame computed from their positions.
 //  - Windows: after stride accepted frames (bridged frames count) a window is due; when
 //    several fell due since the last computed one, only the newest is computed and the rest
 //    are counted as skipped.
@@ -59,6 +62,7 @@
 #include "stylecast/kinematics/retarget.hpp"
 #include "stylecast/runtime/frame_order.hpp"
 #include "stylecast/runtime/inputs.hpp"
+#include "stylecast/model/spread_calibration.hpp"
 #include "stylecast/runtime/predictor.hpp"
 #include "stylecast/runtime/status_figures.hpp"
 #include "stylecast/runtime/style_adapter.hpp"
@@ -100,6 +104,9 @@ struct TrackerOptions {
   /// For streams on another skeleton: model joint -> stream joint, overriding or completing
   /// the match by name (kinematics::match_joints; node --joint-map).
   std::map<std::string, std::string> joint_map;
+  /// A per-joint spread with every window (runtime/spread.hpp, node --spread): each window
+  /// rolled out again under the calibration's K styles. Null: none.
+  std::shared_ptr<const model::SpreadCalibration> spread;
 };
 
 /// The shard (0 .. count-1) of a subject id: FNV-1a 64 of the id modulo count, the same on
@@ -187,6 +194,9 @@ struct ComputedWindow {
   std::string model_id;
   StyleInUse style;
   Clock::time_point last_receive;  ///< receipt of the last observed frame (for compute_latency)
+  /// sigma of every joint of every frame (frames x joints, the skeleton's length unit), with
+  /// TrackerOptions::spread; empty without.
+  Eigen::MatrixXd spread;
 };
 
 /// What a status says about the shard group (TrackerOptions::shard_count > 1).

@@ -67,13 +67,16 @@ struct PositionFrame {
   int up_axis = 0;   ///< 1: Y, 2: Z
 };
 
+/// `spread` (frames x joints, the skeleton's length unit; empty: none) becomes joint_spread.
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
-                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions = {});
+                                    std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions = {},
+                                    const Eigen::MatrixXd& spread = Eigen::MatrixXd());
 
 /// A PredictedWindow's frames in the canonical layout.
 struct WindowPoses {
   kinematics::PoseSequence poses;                        ///< m x (3 + 3 J)
   std::vector<kinematics::JointPositions> joint_positions;  ///< m of J x 3, the skeleton's units and axes
+  Eigen::MatrixXd joint_spread;  ///< m x J, the skeleton's units; empty when the window has none
 };
 
 /// PredictedWindow -> poses and joint positions. Fails when invalid or not of `layout`.
