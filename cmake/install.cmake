@@ -16,7 +16,7 @@ install(TARGETS stylecast-ml RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONE
 
 # The shipped models: the node's default is PREFIX/share/stylecast/models/bandai-locomotion.
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/models
-        COMPONENT runtime FILES_MATCHING PATTERN "model.json" PATTERN "weights.bin" PATTERN "README.md"
+        COMPONENT runtime FILES_MATCHING PATTERN "model.json" PATTERN "weights.bin" PATTERN "spread.json" PATTERN "README.md"
         PATTERN "train_log.csv" PATTERN "style-classifier" EXCLUDE)
 # weights.pt of every model, and the style classifier (libtorch only: `stylecast eval style`).
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/stylecast/models

@@ -102,9 +102,16 @@ def main():
             if len(window.root_trajectory) >= 3:  # the hips' path; its first predicted point
                 rx, ry, rz = window.root_trajectory[0:3]
                 root = f" root ({rx:.3f}, {ry:.3f}, {rz:.3f})"
+            spread = ""
+            if len(window.joint_spread) == joints * window.frames.frame_count:
+                # A node started with --spread: sigma of every joint and frame (position_unit);
+                # the truth lies within 2 sigma about 95% of the time.
+                first, last = window.joint_spread[j], window.joint_spread[-joints + j]
+                spread = f" sigma {first:.3f}..{last:.3f}"
             print(f"window {h.subject_id} first_frame {window.first_frame_index} m {window.frames.frame_count} "
                   f"latency {latency_ms:.2f} ms (compute {compute_ms:.2f} ms) "
-                  f"joint{j} ({x:.3f}, {y:.3f}, {z:.3f}){root} {unit}, {up} style {window.style.name or '-'}", flush=True)
+                  f"joint{j} ({x:.3f}, {y:.3f}, {z:.3f}){root} {unit}, {up}{spread} style {window.style.name or '-'}",
+                  flush=True)
             received += 1
     except KeyboardInterrupt:
         pass

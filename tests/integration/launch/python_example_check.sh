@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# examples/python/subscribe.py against a live stylecast-sim + stylecast-node (--units m --up z), all three
+# examples/python/subscribe.py against a live stylecast-sim + stylecast-node (--units m --up z --spread), all three
 # started by `stylecast launch` (the example is the required process: when it has decoded
 # its windows and exits 0, the launch stops the others and exits 0).
 #   python_example_check.sh BIN_DIR SOURCE_DIR PYTHON_MODULES_DIR DATA_DIR
@@ -29,10 +29,10 @@ processes:
     args: [--bvh, "$take", --subject, walker, --loop, --pub, "\${endpoint:sim}", --quiet]
   - name: node
     exec: $bin/stylecast-node
-    args: [--sub, "\${endpoint:sim}", --pub, "\${endpoint:node}", --model, "$src/models/bandai-locomotion", --units, m, --up, z, --quiet]
+    args: [--sub, "\${endpoint:sim}", --pub, "\${endpoint:node}", --model, "$src/models/bandai-locomotion", --units, m, --up, z, --spread, --quiet]
   - name: py
     exec: /usr/bin/python3
-    args: ["$src/examples/python/subscribe.py", "\${endpoint:node}", --count, "$windows", --duration, "40"]
+    args: ["$src/examples/python/subscribe.py", "\${endpoint:node}", --count, "$windows", --duration, "40", --joint, "1"]
     env: {PYTHONPATH: "$pydir"}
 EOF
 set +e
@@ -55,6 +55,10 @@ for l in rows:
         sys.exit(f"FAIL: no root trajectory in metres with z up in: {l.strip()}")
     if not 0.6 < float(m.group(3)) < 1.2:
         sys.exit(f"FAIL: the hips at {m.group(3)} m above the floor: {l.strip()}")
-print(f"OK: {len(rows)} windows in metres, Z up, the hips 0.6-1.2 m high")
+    # --spread: sigma of the hips (--joint 1) in metres, a few mm to a few dm, growing over the window.
+    m = re.search(r"sigma ([0-9.]+)\.\.([0-9.]+)", l)
+    if not m or not 0.001 < float(m.group(1)) <= float(m.group(2)) < 0.5:
+        sys.exit(f"FAIL: no sigma of 1 mm to 0.5 m, growing, in: {l.strip()}")
+print(f"OK: {len(rows)} windows in metres, Z up, the hips 0.6-1.2 m high, with a spread")
 PY
 echo "OK: the example decoded $got windows"
