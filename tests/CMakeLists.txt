@@ -155,7 +155,7 @@ endif()
 # ROS's own `rostopic echo` receives the MarkerArray.
 if(TARGET stylecast-ros1 AND TARGET stylecast-node AND TARGET stylecast-sim)
   stylecast_integration_test(test_ros1_integration ros1/ros1_bridge_test.cpp TIMEOUT 180
-    LIBS stylecast_transport yaml-cpp RUNS stylecast-ros1 stylecast-node stylecast-sim)
+    LIBS stylecast_transport stylecast_ros1_markers yaml-cpp RUNS stylecast-ros1 stylecast-node stylecast-sim)
 endif()
 
 # Outside judge of the scene's schema: msgs/foxglove/*.proto are what npm's @foxglove/schemas
