@@ -152,7 +152,8 @@ if(TARGET stylecast-node AND TARGET stylecast-sim)
 endif()
 
 # stylecast-ros1 (where Debian's ROS 1 is installed): a ROS master, a sim, a node and the bridge;
-# ROS's own `rostopic echo` receives the MarkerArray.
+# ROS's own `rostopic echo` receives the MarkerArray; a take published as /tf (roscpp, this
+# test) goes through the bridge into a node.
 if(TARGET stylecast-ros1 AND TARGET stylecast-node AND TARGET stylecast-sim)
   stylecast_integration_test(test_ros1_integration ros1/ros1_bridge_test.cpp TIMEOUT 180
     LIBS stylecast_transport stylecast_ros1_markers yaml-cpp RUNS stylecast-ros1 stylecast-node stylecast-sim)

@@ -188,7 +188,9 @@ TEST(Ros1Bridge, ATrackedBodyInTfDrivesTheNodeThroughTheBridge) {
   listener.connect(node_ep);
   for (const char* prefix : {"skeleton/walker", "pose/walker", "prediction/walker"}) listener.subscribe_prefix(prefix);
 
-  // The tracker's driver: this process, publishing /tf once the bridge has subscribed.
+  // The tracker's driver: this process, publishing /tf once the bridge has subscribed. roscpp
+  // initialises once per process (after ros::shutdown it does not start again): ctest runs
+  // each test in its own process; --gtest_repeat in one process would hang here.
   int argc = 1;
   char name[] = "tracker";
   char* argv[] = {name, nullptr};
