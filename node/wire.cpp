@@ -166,6 +166,7 @@ msgs::SubjectStatus subject_status(const runtime::SubjectSummary& summary) {
   *s.mutable_current_style() = style_state(summary.style);
   *s.mutable_compute_latency() = latency_stats(summary.latency);
   s.set_gaps_bridged(summary.gaps_bridged);
+  s.set_mapping(summary.mapping);
   s.set_frames_bridged(summary.frames_bridged);
   s.set_history_resets(summary.history_resets);
   s.set_windows_skipped(summary.windows_skipped);

@@ -50,6 +50,7 @@ SubjectSummary SubjectState::summary(Clock::time_point now) const {
   s.windows_skipped = windows_skipped;
   s.first_frame_index = first_frame_index;
   s.last_frame_index = reported_last_index;
+  s.mapping = mapping;
   return s;
 }
 

@@ -263,11 +263,16 @@ void SubjectTracker::on_skeleton(const SkeletonInput& msg, Clock::time_point now
     s.stream_frame_time_s = stream_frame_time;
     notice(s, "skeleton", "skeleton " + hex_id(s.skeleton_id) + " accepted (" + std::to_string(s.joint_count) +
                               " joints)");
-    if (to_model)
-      notice(s, "retargeted", source + ": retargeted onto the model's skeleton: " +
-                                  to_model->map().describe(*s.skeleton, predictor_.skeleton()));
-    if (stream_frame_time > 0)
-      notice(s, "resampled", source + ": " + kinematics::resampling_note(ft, mft) + "; windows at the stream's rate");
+    s.mapping.clear();
+    if (to_model) {
+      s.mapping = "retargeted onto the model's skeleton: " + to_model->map().describe(*s.skeleton, predictor_.skeleton());
+      notice(s, "retargeted", source + ": " + s.mapping);
+    }
+    if (stream_frame_time > 0) {
+      const std::string note = kinematics::resampling_note(ft, mft) + "; windows at the stream's rate";
+      s.mapping += (s.mapping.empty() ? "" : "; ") + note;
+      notice(s, "resampled", source + ": " + note);
+    }
   }
   if (!s.pending_poses.empty())
     for (const auto& p : take_pending_poses(s)) on_pose(p, now);

@@ -395,6 +395,11 @@ TEST_F(TrackerTest, AnotherSkeletonTheModelsCanBeDrivenFromIsRetargetedBothWays)
   bool said = false;
   for (const auto& n : sut.take_notices()) said = said || n.text.find("retargeted onto the model's skeleton: Hips <- Hips, Spine <- Spine") != std::string::npos;
   EXPECT_TRUE(said);
+  // ... and the status says it too, while the subject is tracked.
+  const msgs::NodeStatus status = node::wire::status(sut, t0);
+  ASSERT_EQ(status.subjects_size(), 1);
+  EXPECT_NE(status.subjects(0).mapping().find("Hips <- Hips, Spine <- Spine"), std::string::npos)
+      << status.subjects(0).mapping();
   for (std::uint64_t f = 1; f <= 3; ++f) sut.on_pose(pose_msg("S2", f, f, 1.0 * f, other), t0);
   EXPECT_EQ(s2.frames_in, 3u);
   EXPECT_EQ(count(s2, msgs::REJECT_REASON_SKELETON_MISMATCH), 0u);

@@ -67,6 +67,7 @@ struct SubjectSummary {
   std::uint64_t frames_in = 0, windows_out = 0, gaps_bridged = 0, frames_bridged = 0, history_resets = 0,
                 windows_skipped = 0;
   std::uint64_t first_frame_index = 0, last_frame_index = 0;
+  std::string mapping;  ///< the joint map and resampling of a stream not on the model's skeleton and rate
   std::map<RejectReason, ReasonCount> rejected;
   StyleInUse style;
   LatencyStats latency;

@@ -122,6 +122,7 @@ struct SubjectState {
   /// the model's predictions back onto the subject's. Null: the model's own skeleton.
   std::shared_ptr<const kinematics::Retargeter> to_model, to_subject;
   std::uint64_t skeleton_id = 0;  ///< the accepted skeleton's stable_id
+  std::string mapping;            ///< its joint map and resampling, as said (empty: the model's own)
   int joint_count = 0;
   std::string skeleton_publisher;
   std::uint64_t skeleton_sequence = 0;
