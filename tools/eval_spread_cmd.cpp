@@ -163,14 +163,6 @@ struct HorizonReport {
   double rank_correlation = 0;  ///< Spearman, sigma against the error, test (window, joint) pairs
 };
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  const std::size_t i = std::min(v.size(), std::max<std::size_t>(k, 1)) - 1;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
-  return v[i];
-}
-
 std::vector<double> ranks(const std::vector<double>& v) {
   std::vector<std::size_t> order(v.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -256,9 +248,9 @@ void run_eval_spread(const EvalSpreadOptions& opt) {
         if (e == 0 && s == 0) continue;
         ratios.push_back(s > 0 ? e / (2 * s) : INFINITY);
       }
-      constant_radius(f, j) = quantile(errors, opt.coverage);
+      constant_radius(f, j) = runtime::coverage_quantile(errors, opt.coverage);
     }
-    const double scale = runtime::fit_spread_scale(ratios, opt.coverage);
+    const double scale = runtime::coverage_quantile(ratios, opt.coverage);
     if (!std::isfinite(scale))
       throw InputError(opt.model_dir, "the samples do not spread at frame " + std::to_string(f) +
                                           " (the latent offsets move no joint): more samples or another model");

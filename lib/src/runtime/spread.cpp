@@ -45,14 +45,14 @@ void apply_spread_scale(Eigen::MatrixXd& s, const model::SpreadCalibration& cali
   for (Eigen::Index f = 0; f < s.rows(); ++f) s.row(f) *= calibration.scale_at(static_cast<double>(f + 1) * frame_time_s);
 }
 
-double fit_spread_scale(std::vector<double> ratios, double coverage) {
-  if (ratios.empty()) return 0;
-  const std::size_t n = ratios.size();
-  // The smallest scale with at least ceil(coverage * n) ratios at or below it.
+double coverage_quantile(std::vector<double> values, double coverage) {
+  if (values.empty()) return 0;
+  const std::size_t n = values.size();
+  // The ceil(coverage * n)-th smallest.
   const auto k = static_cast<std::size_t>(std::ceil(coverage * static_cast<double>(n)));
   const std::size_t i = std::min(n, std::max<std::size_t>(k, 1)) - 1;
-  std::nth_element(ratios.begin(), ratios.begin() + static_cast<std::ptrdiff_t>(i), ratios.end());
-  return ratios[i];
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(i), values.end());
+  return values[i];
 }
 
 }  // namespace stylecast::runtime

@@ -42,9 +42,9 @@ TEST(SampleSpread, IsTheRmsDistanceOfTheSamplesPerAxis) {
 TEST(SpreadScale, IsTheCoverageQuantileAndAppliesPerLead) {
   std::vector<double> ratios;
   for (int i = 1; i <= 100; ++i) ratios.push_back(i / 100.0);
-  EXPECT_DOUBLE_EQ(fit_spread_scale(ratios, 0.95), 0.95);  // 95 of 100 at or below it
-  EXPECT_DOUBLE_EQ(fit_spread_scale(ratios, 0.951), 0.96);
-  EXPECT_DOUBLE_EQ(fit_spread_scale({}, 0.95), 0.0);
+  EXPECT_DOUBLE_EQ(coverage_quantile(ratios, 0.95), 0.95);  // 95 of 100 at or below it
+  EXPECT_DOUBLE_EQ(coverage_quantile(ratios, 0.951), 0.96);
+  EXPECT_DOUBLE_EQ(coverage_quantile({}, 0.95), 0.0);
   model::SpreadCalibration c;
   c.frame_time_s = 0.1;
   c.scale = {1.0, 2.0, 4.0};

@@ -27,9 +27,10 @@ Eigen::MatrixXd sample_spread(const std::vector<kinematics::JointPositions>& pub
 /// sigma(f, j) = scale_at((f + 1) frame_time_s) * s(f, j), in place.
 void apply_spread_scale(Eigen::MatrixXd& s, const model::SpreadCalibration& calibration, double frame_time_s);
 
-/// The scale whose 2-sigma ball holds `coverage` of the errors: the `coverage` quantile of
-/// error / (2 s) over (window, joint) pairs of one horizon (ratios with s = 0 count as
-/// infinite unless the error is 0 too). 0 for no ratio. @pre 0 < coverage < 1.
-double fit_spread_scale(std::vector<double> ratios, double coverage);
+/// The smallest of `values` with at least `coverage` of them at or below it (0 for none). Of
+/// the ratios error / (2 s) of one horizon's (window, joint) pairs: the scale whose 2-sigma
+/// ball holds `coverage` of the errors (a ratio with s = 0 counts as infinite unless its error
+/// is 0 too). Of the errors themselves: a fixed radius that holds as many. @pre 0 < coverage < 1.
+double coverage_quantile(std::vector<double> values, double coverage);
 
 }  // namespace stylecast::runtime
