@@ -61,21 +61,10 @@ struct TakeSet {
   std::size_t windows = 0;
 };
 
-/// Joints that move with the body: the translation joint and everything below it.
-std::vector<int> moving_joints(const kinematics::Skeleton& s) {
-  std::vector<char> below(s.joint_count(), 0);
-  std::vector<int> out;
-  for (int j = 0; j < s.joint_count(); ++j) {
-    below[j] = j == s.translation_joint || (s.parents[j] >= 0 && below[s.parents[j]]);
-    if (below[j]) out.push_back(j);
-  }
-  return out;
-}
-
 class SpreadRunner {
  public:
   SpreadRunner(const runtime::Predictor& predictor, const EvalSpreadOptions& opt)
-      : predictor_(predictor), opt_(opt), joints_(moving_joints(predictor.skeleton())),
+      : predictor_(predictor), opt_(opt), joints_(predictor.skeleton().moving_joints()),
         context_(std::max(predictor.history(), predictor.demo_length())) {}
 
   /// Window starts of a take: a full context before, opt.frames after.

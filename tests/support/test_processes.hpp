@@ -33,6 +33,22 @@ class TestProcesses {
   }
   std::filesystem::path file(const std::string& name) const { return dir / name; }
 
+  /// A node NAME subscribed to `sub` with `model`, writing its endpoint for endpoint(NAME).
+  ChildProcess& start_node(const std::string& name, const std::string& sub, const std::filesystem::path& model = kModel,
+                           std::vector<std::string> more = {}) {
+    std::vector<std::string> argv = {(kBin / "stylecast-node").string(), "--sub", sub, "--pub", "tcp://127.0.0.1:*",
+                                     "--endpoint-file", file(name + ".ep").string(), "--model", model.string()};
+    argv.insert(argv.end(), more.begin(), more.end());
+    return start(name, argv);
+  }
+  /// Runs `stylecast ARGS...` to its end (60 s at most): its exit code (-1: still running) and stdout.
+  std::pair<int, std::string> run_stylecast(const std::string& name, std::vector<std::string> args) {
+    args.insert(args.begin(), (kBin / "stylecast").string());
+    ChildProcess& p = start(name, args);
+    const auto code = p.wait_for_exit(std::chrono::seconds(60));
+    return {code.value_or(-1), out(name)};
+  }
+
   /// "sim" replaying `take` as `subject` in a loop, and "node" predicting it with `model`;
   /// their endpoints, "" for one that did not start (its log says why).
   struct SimAndNode {
@@ -45,8 +61,7 @@ class TestProcesses {
     SimAndNode eps;
     eps.sim = endpoint("sim", std::chrono::seconds(20));
     if (eps.sim.empty()) return eps;
-    start("node", {(kBin / "stylecast-node").string(), "--sub", eps.sim, "--pub", "tcp://127.0.0.1:*",
-                   "--endpoint-file", file("node.ep").string(), "--model", model.string()});
+    start_node("node", eps.sim, model);
     eps.node = endpoint("node");
     return eps;
   }

@@ -17,17 +17,6 @@ namespace {
 
 using kinematics::PoseSequence;
 
-// Joints that move with the person: the translation joint and everything below it.
-std::vector<int> moving_joints(const kinematics::Skeleton& s) {
-  std::vector<bool> below(s.joint_count(), false);
-  std::vector<int> joints;
-  for (int j = 0; j < s.joint_count(); ++j) {
-    below[j] = j == s.translation_joint || (s.parents[j] >= 0 && below[s.parents[j]]);
-    if (below[j]) joints.push_back(j);
-  }
-  return joints;
-}
-
 struct Window {
   std::size_t take;
   int start;  // first predicted frame
@@ -109,7 +98,7 @@ TakeEvalTable evaluate_takes(const std::vector<PoseSequence>& takes, const kinem
   }
   table.windows = windows.size();
 
-  const std::vector<int> joints = moving_joints(skeleton);
+  const std::vector<int> joints = skeleton.moving_joints();
   const double mm = kinematics::millimetres_per_unit(skeleton.length_unit);
   for (const NamedPredictor& predictor : predictors) {
     MethodErrors method{predictor.name, {}};

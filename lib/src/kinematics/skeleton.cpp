@@ -47,6 +47,16 @@ std::uint64_t Skeleton::stable_id() const {
   return h;
 }
 
+std::vector<int> Skeleton::moving_joints() const {
+  std::vector<bool> below(joint_names.size(), false);
+  std::vector<int> joints;
+  for (int j = 0; j < joint_count(); ++j) {
+    below[j] = j == translation_joint || (parents[j] >= 0 && below[parents[j]]);
+    if (below[j]) joints.push_back(j);
+  }
+  return joints;
+}
+
 double millimetres_per_unit(std::string_view length_unit) {
   if (length_unit == "mm") return 1.0;
   if (length_unit == "cm") return 10.0;

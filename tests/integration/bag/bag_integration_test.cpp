@@ -27,6 +27,7 @@
 #include "stylecast/transport/codec.hpp"
 #include "stylecast/transport/socket.hpp"
 #include "stylecast/transport/time.hpp"
+#include "test_processes.hpp"
 
 namespace stylecast {
 namespace {
@@ -46,29 +47,14 @@ const fs::path kJudges = fs::path(STYLECAST_SOURCE_DIR) / "tests" / "judges";
     if (!fs::exists(path)) GTEST_SKIP() << "absent: " << (path).string(); \
   } while (0)
 
-struct Procs {
-  TempDir dir{"stylecast_bag_"};
-  std::map<std::string, std::unique_ptr<ChildProcess>> running;
-
-  ChildProcess& start(const std::string& name, std::vector<std::string> argv) {
-    auto p = std::make_unique<ChildProcess>(argv, dir / (name + ".out"), dir / (name + ".err"));
-    return *(running[name] = std::move(p));
-  }
-  std::string log(const std::string& name) { return read_text(dir / (name + ".err")); }
-  std::string endpoint(const std::string& name) {
-    return wait_endpoint(dir / (name + ".ep"), *running.at(name), 30s);
-  }
-  /// Runs `stylecast ARGS...` to its end (bounded); its exit code and stdout.
+/// The processes of one test; the nodes predict with the H3.6M model, a window every frame.
+struct Procs : TestProcesses {
+  Procs() : TestProcesses("stylecast_bag_") {}
   std::pair<int, std::string> run(const std::string& name, std::vector<std::string> args) {
-    args.insert(args.begin(), (kBin / "stylecast").string());
-    ChildProcess& p = start(name, args);
-    const auto code = p.wait_for_exit(60s);
-    return {code.value_or(-1), read_text(dir / (name + ".out"))};
+    return run_stylecast(name, std::move(args));
   }
   ChildProcess& node(const std::string& name, const std::string& sub) {
-    return start(name, {(kBin / "stylecast-node").string(), "--sub", sub, "--pub", "tcp://127.0.0.1:*",
-                        "--endpoint-file", (dir / (name + ".ep")).string(), "--model", kH36mModel.string(),
-                        "--stride", "1", "--status-period", "1"});
+    return start_node(name, sub, kH36mModel, {"--stride", "1", "--status-period", "1"});
   }
 };
 

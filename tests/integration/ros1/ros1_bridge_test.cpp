@@ -178,8 +178,7 @@ TEST(Ros1Bridge, ATrackedBodyInTfDrivesTheNodeThroughTheBridge) {
   const std::string bridge_ep = "tcp://127.0.0.1:" + std::to_string(free_tcp_port());
   ChildProcess& bridge = procs.start("bridge", {(kBin / "stylecast-ros1").string(), "--tf-in", "walker", "--tf-root",
                                                 "body_Hips", "--tf-prefix", "body_", "--tf-pub", bridge_ep});
-  procs.start("node", {(kBin / "stylecast-node").string(), "--sub", bridge_ep, "--pub", "tcp://127.0.0.1:*",
-                       "--endpoint-file", procs.file("node.ep").string(), "--model", kModel.string()});
+  procs.start_node("node", bridge_ep);
   const std::string node_ep = procs.endpoint("node");
   ASSERT_FALSE(node_ep.empty()) << procs.log("node");
   tr::Context context;

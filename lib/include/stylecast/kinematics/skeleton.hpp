@@ -36,6 +36,9 @@ struct Skeleton {
   /// A stable 64-bit hash of names, parents and offsets (rounded to 1e-4), used as the
   /// skeleton id that pose messages refer to.
   std::uint64_t stable_id() const;
+  /// The joints that move with the body, in order: the translation joint and everything below
+  /// it (not a fixed origin above it such as Bandai-Namco's joint_Root). What is scored.
+  std::vector<int> moving_joints() const;
 };
 
 /// Millimetres per length unit (Skeleton::length_unit): "mm" 1, "cm" 10, "m" 1000, "in" 25.4.
