@@ -12,7 +12,9 @@
 //     (batched) and serialise them; the largest N whose p99 tick stays under the frame time.
 // Usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S]
 //                   [--capacity N,N,...] [--skip-e2e] [--threads T] [--compute-only]
-//                   [--windows N] [--instrument naive|incremental|eigen]
+//                   [--windows N] [--instrument naive|incremental|eigen] [--default-heap]
+// The heap is kept resident as stylecast-node keeps it (runtime/resident_heap.hpp);
+// --default-heap measures glibc's default instead (the difference: page faults every tick).
 // --instrument P runs only path P of figure 1 (for a profiler: callgrind or perf).
 // Wall-clock figures move with the load of a shared machine; instruction counts do not:
 //   valgrind --tool=callgrind --collect-atstart=no build/bin/bench_node --compute-only
@@ -39,6 +41,7 @@
 #include "stylecast/bvh/bvh.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/runtime/eigen_policy.hpp"
+#include "stylecast/runtime/resident_heap.hpp"
 #include "stylecast/runtime/torch_predictor.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/runtime/subject_tracker.hpp"
@@ -354,7 +357,7 @@ int main(int argc, char** argv) {
   fs::path take = fs::path(STYLECAST_DATA_DIR) / "bandai2" / "dataset-2_walk_normal_001.bvh";
   fs::path bin = STYLECAST_BIN_DIR;
   double e2e_seconds = 10;
-  bool skip_e2e = false, compute_only = false;
+  bool skip_e2e = false, compute_only = false, default_heap = false;
   int windows = 300;
   int threads = 2;
   std::vector<int> capacity = {50, 100, 150, 200, 250, 300, 400};
@@ -369,6 +372,7 @@ int main(int argc, char** argv) {
     else if (a == "--take") take = next();
     else if (a == "--e2e-seconds") e2e_seconds = std::stod(next());
     else if (a == "--skip-e2e") skip_e2e = true;
+    else if (a == "--default-heap") default_heap = true;
     else if (a == "--compute-only") compute_only = true;
     else if (a == "--windows") windows = std::stoi(next());
     else if (a == "--instrument") g_instrument = next();
@@ -381,12 +385,16 @@ int main(int argc, char** argv) {
     } else {
       std::printf("usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S] "
                   "[--skip-e2e] [--threads T] [--capacity N,N,...] [--compute-only] [--windows N] "
-                  "[--instrument naive|incremental|eigen]\n");
+                  "[--instrument naive|incremental|eigen] [--default-heap]\n"
+                  "--default-heap: glibc's default malloc policy, not the node's (runtime/resident_heap.hpp)\n");
       return a == "--help" || a == "-h" ? 0 : 2;
     }
   }
+  // The node's memory policy, as stylecast-node sets it (its nodes in section 2 set it themselves).
+  if (!default_heap) runtime::keep_heap_resident();
   model::set_inference_threads(1);
   runtime::set_blas_threads(1);
+  std::printf("heap: %s\n", default_heap ? "glibc's default (--default-heap)" : "kept resident, as the node keeps it");
   const kinematics::PoseClip clip = bvh::to_pose_clip(bvh::read_file(take));
   std::printf("bench_node on %u hardware threads; take %s (%d frames)\n", std::thread::hardware_concurrency(),
               take.filename().c_str(), clip.frame_count());

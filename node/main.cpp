@@ -5,6 +5,7 @@
 #include "node.hpp"
 #include "stylecast/common/error.hpp"
 #include "stylecast/common/stop_signal.hpp"
+#include "stylecast/runtime/resident_heap.hpp"
 #include "stylecast/transport/socket.hpp"
 
 int main(int argc, char** argv) {
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   install_stop_handlers();
+  runtime::keep_heap_resident();  // no page faults for the per-tick matrices in the steady state
   try {
     node::Node node(cfg);
     node.run(stop_requested());
