@@ -54,6 +54,14 @@ stylecast_unit_tests(transport stylecast_transport)
 stylecast_unit_tests(bag stylecast_bag ZLIB::ZLIB)  # zlib: the test checks the CRCs itself
 stylecast_unit_tests(view stylecast_view)
 stylecast_unit_tests(runtime stylecast_runtime_torch)  # the Eigen path against libtorch
+# The node's compute path allocates nothing per tick, counted by a malloc of the test's own: its
+# own executable (replacing malloc is process-wide), not under a sanitizer (whose allocator it is).
+if(NOT STYLECAST_SANITIZE)
+  add_executable(test_steady_state steady_state/predictor_allocation_test.cpp)
+  target_link_libraries(test_steady_state PRIVATE stylecast_runtime GTest::gtest GTest::gtest_main)
+  stylecast_test_target(test_steady_state)
+  gtest_discover_tests(test_steady_state DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit TIMEOUT 300)
+endif()
 stylecast_unit_tests(launch stylecast_launch)
 if(TARGET stylecast_node)
   stylecast_unit_tests(node stylecast_node stylecast_runtime_torch)  # the --config reader, a Node in the test process

@@ -76,30 +76,38 @@ CanonicalFrame canonical_frame(const Skeleton& skeleton, const Eigen::Ref<const 
 }
 
 namespace {
-PoseSequence apply_frame(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame,
-                         bool inverse) {
+/// One row (pose_dim wide) in place: the translation and the translation joint's rotation
+/// into `frame` (or back with `inverse`). R: the rotation about up by the frame's heading.
+void apply_frame_row(const Skeleton& skeleton, Eigen::Ref<Eigen::RowVectorXd> row, const CanonicalFrame& frame,
+                     const Eigen::Matrix3d& R, bool inverse) {
+  const int r = rotation_index(skeleton.translation_joint);
+  const Eigen::Vector3d t = row.segment<3>(translation_index()).transpose();
+  const Eigen::Vector3d t_out = inverse ? Eigen::Vector3d(R * t + frame.origin) : Eigen::Vector3d(R * (t - frame.origin));
+  row.segment<3>(translation_index()) = t_out.transpose();
+  const Eigen::Matrix3d rot = R * expmap_to_matrix(row.segment<3>(r).transpose());
+  row.segment<3>(r) = matrix_to_expmap(rot).transpose();
+}
+
+void apply_frame(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame, bool inverse,
+                 PoseSequence& out) {
   if (poses.cols() != pose_dim(skeleton.joint_count()))
     throw std::invalid_argument("canonicalise: pose width does not match the skeleton");
   const Eigen::Matrix3d R = rotation_about_up(skeleton, inverse ? frame.heading_rad : -frame.heading_rad);
-  const int r = rotation_index(skeleton.translation_joint);
-  PoseSequence out = poses;
-  for (Eigen::Index f = 0; f < poses.rows(); ++f) {
-    const Eigen::Vector3d t = poses.row(f).segment<3>(translation_index()).transpose();
-    const Eigen::Vector3d t_out = inverse ? Eigen::Vector3d(R * t + frame.origin) : Eigen::Vector3d(R * (t - frame.origin));
-    out.row(f).segment<3>(translation_index()) = t_out.transpose();
-    const Eigen::Matrix3d rot = R * expmap_to_matrix(poses.row(f).segment<3>(r).transpose());
-    out.row(f).segment<3>(r) = matrix_to_expmap(rot).transpose();
-  }
-  return out;
+  if (&out != &poses) out = poses;  // the same size: no allocation
+  for (Eigen::Index f = 0; f < out.rows(); ++f) apply_frame_row(skeleton, out.row(f), frame, R, inverse);
 }
 }  // namespace
 
 PoseSequence canonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame) {
-  return apply_frame(skeleton, poses, frame, false);
+  PoseSequence out;
+  apply_frame(skeleton, poses, frame, false, out);
+  return out;
 }
 
 PoseSequence decanonicalise(const Skeleton& skeleton, const PoseSequence& poses, const CanonicalFrame& frame) {
-  return apply_frame(skeleton, poses, frame, true);
+  PoseSequence out;
+  apply_frame(skeleton, poses, frame, true, out);
+  return out;
 }
 
 TrajectoryDims trajectory_dims(const Skeleton& skeleton) {
@@ -114,42 +122,71 @@ namespace {
 double wrap_angle(double a) { return std::remainder(a, 2.0 * M_PI); }
 }  // namespace
 
-PoseSequence to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference,
-                      CanonicalFrame* frame_out) {
+void to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference, CanonicalFrame* frame_out,
+              PoseSequence& out) {
   if (reference < 0 || reference >= poses.rows())
     throw std::invalid_argument("to_local: reference row " + std::to_string(reference) + " outside " +
                                 std::to_string(poses.rows()) + " frames");
+  const int P = pose_dim(skeleton.joint_count()), r = rotation_index(skeleton.translation_joint);
+  if (poses.cols() != P) throw std::invalid_argument("canonicalise: pose width does not match the skeleton");
+  if (&out == &poses) throw std::invalid_argument("to_local: the output cannot be the input");
   const CanonicalFrame frame = canonical_frame(skeleton, poses.row(reference));
   if (frame_out) *frame_out = frame;
-  const PoseSequence c = canonicalise(skeleton, poses, frame);
-  const int P = pose_dim(skeleton.joint_count()), r = rotation_index(skeleton.translation_joint);
-  std::vector<double> raw(c.rows());
-  for (Eigen::Index f = 0; f < c.rows(); ++f) raw[f] = heading_rad(skeleton, c.row(f).transpose());
-  // Unwrap outwards from the reference row, whose heading is 0 by construction.
-  std::vector<double> h(c.rows());
-  h[reference] = wrap_angle(raw[reference]);
-  for (Eigen::Index f = reference + 1; f < c.rows(); ++f) h[f] = h[f - 1] + wrap_angle(raw[f] - raw[f - 1]);
-  for (Eigen::Index f = reference - 1; f >= 0; --f) h[f] = h[f + 1] + wrap_angle(raw[f] - raw[f + 1]);
-  PoseSequence out(c.rows(), P + 1);
-  out.leftCols(P) = c;
-  for (Eigen::Index f = 0; f < c.rows(); ++f) {
-    const Eigen::Matrix3d R = rotation_about_up(skeleton, -h[f]) * expmap_to_matrix(c.row(f).segment<3>(r).transpose());
-    out.row(f).segment<3>(r) = matrix_to_expmap(R).transpose();
-    out(f, P) = h[f];
+  const Eigen::Matrix3d R = rotation_about_up(skeleton, -frame.heading_rad);
+  out.resize(poses.rows(), P + 1);  // no allocation when it has this size already
+  for (Eigen::Index f = 0; f < poses.rows(); ++f) {
+    out.row(f).head(P) = poses.row(f);
+    apply_frame_row(skeleton, out.row(f).head(P), frame, R, false);
+    out(f, P) = heading_rad(skeleton, out.row(f).head(P).transpose());  // raw, unwrapped below
   }
+  // Unwrap outwards from the reference row, whose heading is 0 by construction.
+  const double raw_reference = out(reference, P);
+  out(reference, P) = wrap_angle(raw_reference);
+  double previous = raw_reference;
+  for (Eigen::Index f = reference + 1; f < out.rows(); ++f) {
+    const double raw = out(f, P);
+    out(f, P) = out(f - 1, P) + wrap_angle(raw - previous);
+    previous = raw;
+  }
+  previous = raw_reference;
+  for (Eigen::Index f = reference - 1; f >= 0; --f) {
+    const double raw = out(f, P);
+    out(f, P) = out(f + 1, P) + wrap_angle(raw - previous);
+    previous = raw;
+  }
+  for (Eigen::Index f = 0; f < out.rows(); ++f) {
+    const Eigen::Matrix3d Rh =
+        rotation_about_up(skeleton, -out(f, P)) * expmap_to_matrix(out.row(f).segment<3>(r).transpose());
+    out.row(f).segment<3>(r) = matrix_to_expmap(Rh).transpose();
+  }
+}
+
+PoseSequence to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference,
+                      CanonicalFrame* frame_out) {
+  PoseSequence out;
+  to_local(skeleton, poses, reference, frame_out, out);
   return out;
 }
 
-PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame) {
+void from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame, PoseSequence& out) {
   const int P = pose_dim(skeleton.joint_count()), r = rotation_index(skeleton.translation_joint);
   if (local.cols() != P + 1) throw std::invalid_argument("from_local: row width does not match the skeleton");
-  PoseSequence c = local.leftCols(P);
+  if (&out == &local) throw std::invalid_argument("from_local: the output cannot be the input");
+  out.resize(local.rows(), P);
+  const Eigen::Matrix3d R = rotation_about_up(skeleton, frame.heading_rad);
   for (Eigen::Index f = 0; f < local.rows(); ++f) {
-    const Eigen::Matrix3d R =
+    out.row(f) = local.row(f).head(P);
+    const Eigen::Matrix3d Rh =
         rotation_about_up(skeleton, local(f, P)) * expmap_to_matrix(local.row(f).segment<3>(r).transpose());
-    c.row(f).segment<3>(r) = matrix_to_expmap(R).transpose();
+    out.row(f).segment<3>(r) = matrix_to_expmap(Rh).transpose();
+    apply_frame_row(skeleton, out.row(f), frame, R, true);
   }
-  return decanonicalise(skeleton, c, frame);
+}
+
+PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame) {
+  PoseSequence out;
+  from_local(skeleton, local, frame, out);
+  return out;
 }
 
 std::vector<Eigen::Vector3d> mean_joint_rotations(const std::vector<PoseSequence>& sequences, int joint_count) {

@@ -11,21 +11,42 @@ std::uint64_t skeleton_signature(const kinematics::Skeleton& skeleton) {
   return s.stable_id();
 }
 
+namespace {
+void rotations_relative(const ModelInfo& info, PoseSequence& rows,
+                        const std::vector<Eigen::Quaterniond>* reference_quaternions, bool inverse) {
+  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, inverse);
+  else if (!info.normalisation.rotation_references.empty())
+    kinematics::relative_to_references(rows, info.normalisation.rotation_references, inverse);
+}
+}  // namespace
+
+void model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
+                kinematics::CanonicalFrame* frame, const std::vector<Eigen::Quaterniond>* reference_quaternions,
+                PoseSequence& out) {
+  if (info.config.canonicalise) kinematics::to_local(info.skeleton, poses, reference, frame, out);
+  else if (&out != &poses) out = poses;
+  rotations_relative(info, out, reference_quaternions, false);
+}
+
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
                         kinematics::CanonicalFrame* frame, const std::vector<Eigen::Quaterniond>* reference_quaternions) {
-  PoseSequence rows = info.config.canonicalise ? kinematics::to_local(info.skeleton, poses, reference, frame) : poses;
-  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, false);
-  else if (!info.normalisation.rotation_references.empty())
-    kinematics::relative_to_references(rows, info.normalisation.rotation_references, false);
+  PoseSequence rows;
+  model_rows(info, poses, reference, frame, reference_quaternions, rows);
   return rows;
+}
+
+void world_rows_in_place(const ModelInfo& info, PoseSequence& rows, const kinematics::CanonicalFrame& frame,
+                         const std::vector<Eigen::Quaterniond>* reference_quaternions, PoseSequence& out) {
+  rotations_relative(info, rows, reference_quaternions, true);
+  if (info.config.canonicalise) kinematics::from_local(info.skeleton, rows, frame, out);
+  else out = rows;
 }
 
 PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
                         const std::vector<Eigen::Quaterniond>* reference_quaternions) {
-  if (reference_quaternions) kinematics::relative_to_references(rows, *reference_quaternions, true);
-  else if (!info.normalisation.rotation_references.empty())
-    kinematics::relative_to_references(rows, info.normalisation.rotation_references, true);
-  return info.config.canonicalise ? kinematics::from_local(info.skeleton, rows, frame) : rows;
+  PoseSequence out;
+  world_rows_in_place(info, rows, frame, reference_quaternions, out);
+  return out;
 }
 
 }  // namespace stylecast::model

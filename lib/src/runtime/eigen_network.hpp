@@ -192,8 +192,8 @@ struct EigenNetwork {
   }
   VecF velocity_features(const VecF& prev, const VecF& cur) const { return local_delta(prev, cur).cwiseQuotient(vstd_); }
 
-  template <typename Out>
-  void features_into(const MatF& pose, const MatF& velocity, Out&& x) const {  // pose, velocity: D x B
+  template <typename P, typename V, typename Out>
+  void features_into(const P& pose, const V& velocity, Out&& x) const {  // pose, velocity: D x B
     x.topRows(D_) = ((pose.array().colwise() - mean_.array()).colwise() / std_.array()).colwise() * mask_.array();
     x.middleRows(D_, D_) = velocity.array().colwise() / vstd_.array();
   }

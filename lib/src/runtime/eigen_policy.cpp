@@ -7,7 +7,8 @@
 #include <dlfcn.h>
 
 #include <algorithm>
-#include <deque>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 #include "eigen_network.hpp"
@@ -28,12 +29,29 @@ class EigenState final : public PredictorState {
   kinematics::CanonicalFrame frame;
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   // The encoder state, and the input features of observed frames not yet stepped into it
-  // (stepped for all subjects at once at the next rollout).
+  // (columns [0, pending) of `inputs`; stepped for all subjects at once at the next rollout).
   mutable VecF h;
-  mutable std::vector<VecF> pending;
+  mutable MatF inputs;  // 2D x capacity, sized with the state
+  mutable int pending = 0;
   // A model whose encoder does not run on (ModelConfig::encoder_runs_on): the input features
-  // of the last `history` frames, re-encoded from a zero state for every window.
-  std::deque<VecF> recent_inputs;
+  // of the last `history` frames (a ring: oldest at recent_start), re-encoded from a zero state
+  // for every window.
+  MatF recent;
+  int recent_start = 0, recent_count = 0;
+  // observe's conversions, sized at the first frame: nothing is allocated per frame.
+  PoseSequence world_row, model_row;
+};
+
+/// Everything a batch needs besides the states, kept from batch to batch: with the same number
+/// of subjects nothing is allocated (a batch of another size resizes these once).
+struct Workspace {
+  std::vector<const EigenState*> batch;
+  std::vector<Eigen::Index> first;
+  // The encoder: flush_pending, and the rollout's feedback of each window (its own projection:
+  // a buffer shared by two sizes would be reallocated every batch).
+  MatF encoder_in, projected, feedback_projected, h, gi, gh, before;
+  MatF dh, dgi, dgh, x, styles_in, style_part, pose, velocity, head_out, window_start, step, feedback, generated;
+  PoseSequence rows;  // one subject's generated rows
 };
 
 class EigenPredictor final : public Predictor, private EigenNetwork {
@@ -78,6 +96,8 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
     s->h = VecF::Zero(info_.config.hidden);
+    s->inputs.resize(2 * D_, std::max(kPendingCapacity, info_.config.history));
+    if (!info_.config.encoder_runs_on()) s->recent.resize(2 * D_, info_.config.history);
     return s;
   }
 
@@ -91,34 +111,40 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
     // is what to_local of the pair and local_velocity give: the invariant dims' difference, the
     // root's displacement in the previous heading frame and the turn (MotionModel::observe).
     kinematics::CanonicalFrame frame;
-    const PoseSequence row = model_rows(PoseSequence(pose.transpose()), 0, &frame);
-    const MatF M = modelled_rows(row);
-    VecF velocity = s.count > 0 ? VecF(M.col(0) - s.modelled) : VecF::Zero(D_);
+    s.world_row.resize(1, pose.size());
+    s.world_row.row(0) = pose.transpose();
+    model::model_rows(info_, s.world_row, 0, &frame, references_.empty() ? nullptr : &references_, s.model_row);
+    const bool first = s.count == 0;
+    if (first) {
+      s.modelled.resize(D_);
+      s.velocity.resize(D_);
+    }
+    for (int i = 0; i < D_; ++i) {
+      const float v = static_cast<float>(s.model_row(0, dims_[i]));
+      s.velocity[i] = first ? 0.0f : v - s.modelled[i];
+      s.modelled[i] = v;
+    }
     const Eigen::Vector3d translation = pose.segment<3>(kinematics::translation_index());
-    if (local() && s.count > 0) {
+    if (local() && !first) {
       const int up = info_.skeleton.up_axis;
       const Eigen::Vector3d step =
           Eigen::AngleAxisd(-s.frame.heading_rad, Eigen::Vector3d::Unit(up)) * (translation - s.translation);
-      velocity[tf_] = static_cast<float>(step[(up + 1) % 3]);
-      velocity[ts_] = static_cast<float>(step[(up + 2) % 3]);
-      velocity[th_] = static_cast<float>(std::remainder(frame.heading_rad - s.frame.heading_rad, 2.0 * M_PI));
+      s.velocity[tf_] = static_cast<float>(step[(up + 1) % 3]);
+      s.velocity[ts_] = static_cast<float>(step[(up + 2) % 3]);
+      s.velocity[th_] = static_cast<float>(std::remainder(frame.heading_rad - s.frame.heading_rad, 2.0 * M_PI));
     }
-    VecF x(2 * D_);
-    x.head(D_) = pose_features(M.col(0));
-    x.tail(D_) = velocity.cwiseQuotient(vstd_);
-    if (info_.config.encoder_runs_on()) {
-      s.pending.push_back(std::move(x));
-    } else {
-      s.recent_inputs.push_back(std::move(x));
-      while (s.recent_inputs.size() > static_cast<std::size_t>(info_.config.history)) s.recent_inputs.pop_front();
-    }
-    s.row = row.row(0).transpose();
-    s.modelled = M.col(0);
-    s.velocity = std::move(velocity);
+    auto x = input_column(s);
+    x.head(D_) = ((s.modelled - mean_).cwiseQuotient(std_)).cwiseProduct(mask_);
+    x.tail(D_) = s.velocity.cwiseQuotient(vstd_);
+    s.row = s.model_row.row(0).transpose();
     s.frame = frame;
     s.translation = translation;
     ++s.count;
-    if (s.pending.size() >= 64) flush_pending({&s});  // a subject nobody asks for windows
+    if (info_.config.encoder_runs_on() && s.pending >= kPendingCapacity) {  // a subject nobody asks for windows
+      WorkspaceLease ws(*this);
+      ws->batch.assign(1, &s);
+      flush_pending(ws->batch, *ws);
+    }
   }
 
   PoseSequence rollout(const PredictorState& state, const Eigen::VectorXf& b, int frames) const override {
@@ -136,138 +162,178 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
       if (styles[i]->size() != info_.config.latent) throw std::invalid_argument("rollout: b has the wrong size");
     }
     if (frames < 0) throw std::invalid_argument("rollout: negative frame count");
-    out.assign(B, PoseSequence());
+    out.resize(B);  // each out[i] is overwritten, in place when it has the size already
     // One batch: BLAS parallelises the large products itself (set_blas_threads); our own
     // threads calling an OpenMP BLAS concurrently oversubscribe the cores.
-    run_chunk(states, styles, frames, out, 0, B);
+    WorkspaceLease ws(*this);
+    run_batch(states, styles, frames, out, *ws);
   }
 
  private:
+  static constexpr int kPendingCapacity = 64;
+
+  /// The predictor's workspace while no other thread holds it, else a fresh one: one thread
+  /// (the node's loop) never allocates for it, and concurrent callers stay correct.
+  class WorkspaceLease {
+   public:
+    explicit WorkspaceLease(const EigenPredictor& p) : lock_(p.workspace_mutex_, std::try_to_lock) {
+      if (lock_.owns_lock()) ws_ = &p.workspace_;
+      else {
+        own_ = std::make_unique<Workspace>();
+        ws_ = own_.get();
+      }
+    }
+    Workspace* operator->() { return ws_; }
+    Workspace& operator*() { return *ws_; }
+
+   private:
+    std::unique_lock<std::mutex> lock_;
+    std::unique_ptr<Workspace> own_;
+    Workspace* ws_ = nullptr;
+  };
+
+  /// The column of the state's inputs this frame's features go to.
+  Eigen::Block<MatF, Eigen::Dynamic, 1, true> input_column(EigenState& s) const {
+    if (info_.config.encoder_runs_on()) return s.inputs.col(s.pending++);
+    const int H = info_.config.history;
+    if (s.recent_count < H) return s.recent.col((s.recent_start + s.recent_count++) % H);
+    auto col = s.recent.col(s.recent_start);  // the oldest makes room
+    s.recent_start = (s.recent_start + 1) % H;
+    return col;
+  }
+
   /// Steps the pending frames of the states into their encoder states, all states at once.
-  void flush_pending(const std::vector<const EigenState*>& states) const {
-    std::size_t steps = 0;
-    for (const auto* s : states) steps = std::max(steps, s->pending.size());
+  void flush_pending(const std::vector<const EigenState*>& states, Workspace& ws) const {
+    int steps = 0;
+    for (const auto* s : states) steps = std::max(steps, s->pending);
     if (steps == 0) return;
     const int B = static_cast<int>(states.size()), H = encoder_.hidden;
     // Every pending frame's input projection in one product; only the recurrent part is
     // sequential.
-    std::vector<Eigen::Index> first(B);
+    ws.first.resize(B);
     Eigen::Index total = 0;
     for (int i = 0; i < B; ++i) {
-      first[i] = total;
-      total += static_cast<Eigen::Index>(states[i]->pending.size());
+      ws.first[i] = total;
+      total += states[i]->pending;
     }
-    MatF x(2 * D_, total), projected;
+    ws.encoder_in.resize(2 * D_, total);
     for (int i = 0; i < B; ++i)
-      for (std::size_t t = 0; t < states[i]->pending.size(); ++t) x.col(first[i] + t) = states[i]->pending[t];
-    encoder_.project(x, projected);
-    MatF h(H, B), gi = MatF::Zero(3 * H, B), gh;
-    for (int i = 0; i < B; ++i) h.col(i) = states[i]->h;
-    MatF before;
-    for (std::size_t t = 0; t < steps; ++t) {
+      ws.encoder_in.middleCols(ws.first[i], states[i]->pending) = states[i]->inputs.leftCols(states[i]->pending);
+    encoder_.project(ws.encoder_in, ws.projected);
+    ws.h.resize(H, B);
+    ws.gi.setZero(3 * H, B);
+    for (int i = 0; i < B; ++i) ws.h.col(i) = states[i]->h;
+    for (int t = 0; t < steps; ++t) {
       // States with fewer pending frames than the longest keep their h from here on.
       bool partial = false;
       for (int i = 0; i < B; ++i) {
-        if (t < states[i]->pending.size()) gi.col(i) = projected.col(first[i] + t);
+        if (t < states[i]->pending) ws.gi.col(i) = ws.projected.col(ws.first[i] + t);
         else partial = true;
       }
-      if (partial) before = h;
-      encoder_.gates(gi, h, gh);
+      if (partial) ws.before = ws.h;
+      encoder_.gates(ws.gi, ws.h, ws.gh);
       if (!partial) continue;
       for (int i = 0; i < B; ++i)
-        if (t >= states[i]->pending.size()) h.col(i) = before.col(i);
+        if (t >= states[i]->pending) ws.h.col(i) = ws.before.col(i);
     }
     for (int i = 0; i < B; ++i) {
-      states[i]->h = h.col(i);
-      states[i]->pending.clear();
+      states[i]->h = ws.h.col(i);
+      states[i]->pending = 0;
     }
   }
 
-  void run_chunk(const std::vector<const PredictorState*>& states, const std::vector<const Eigen::VectorXf*>& styles,
-                 int frames, std::vector<PoseSequence>& out, std::size_t lo, std::size_t hi) const {
-    const int B = static_cast<int>(hi - lo);
+  void run_batch(const std::vector<const PredictorState*>& states, const std::vector<const Eigen::VectorXf*>& styles,
+                 int frames, std::vector<PoseSequence>& out, Workspace& ws) const {
+    const int B = static_cast<int>(states.size());
     if (B <= 0) return;
     const auto& cfg = info_.config;
     const int H = cfg.hidden, Z = cfg.latent, m = cfg.window;
-    {
-      std::vector<const EigenState*> batch;
-      for (std::size_t i = lo; i < hi; ++i) {
-        const auto* s = static_cast<const EigenState*>(states[i]);
-        if (!info_.config.encoder_runs_on()) {
-          // The last `history` frames as MotionModel::rollout(history) reads them: from a zero
-          // state, the first frame without a velocity.
-          s->h = VecF::Zero(H);
-          s->pending.assign(s->recent_inputs.begin(), s->recent_inputs.end());
-          s->pending.front().tail(D_).setZero();
-        }
-        batch.push_back(s);
-      }
-      flush_pending(batch);
-    }
-    // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.
-    MatF h(H, B), gi, gh, x(2 * D_, B), styles_in(Z, B), style_part;
-    MatF pose(D_, B), velocity(D_, B);
+    ws.batch.clear();
     for (int i = 0; i < B; ++i) {
-      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-      pose.col(i) = s.modelled;
-      velocity.col(i) = s.velocity;
-      styles_in.col(i) = *styles[lo + i];
-      h.col(i) = s.h;
+      const auto* s = static_cast<const EigenState*>(states[i]);
+      if (!cfg.encoder_runs_on()) {
+        // The last `history` frames as MotionModel::rollout(history) reads them: from a zero
+        // state, the first frame without a velocity.
+        s->h.setZero();
+        for (int k = 0; k < s->recent_count; ++k)
+          s->inputs.col(k) = s->recent.col((s->recent_start + k) % cfg.history);
+        s->inputs.col(0).tail(D_).setZero();
+        s->pending = s->recent_count;
+      }
+      ws.batch.push_back(s);
+    }
+    flush_pending(ws.batch, ws);
+    // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.
+    ws.dh.resize(H, B);
+    ws.x.resize(2 * D_, B);
+    ws.styles_in.resize(Z, B);
+    ws.pose.resize(D_, B);
+    ws.velocity.resize(D_, B);
+    for (int i = 0; i < B; ++i) {
+      const auto& s = *ws.batch[i];
+      ws.pose.col(i) = s.modelled;
+      ws.velocity.col(i) = s.velocity;
+      ws.styles_in.col(i) = *styles[i];
     }
     // The decoder reads [pose ; velocity ; b]; b is the same for every step of the rollout, so
     // its part of the input projection (with the bias) is computed once.
-    product(style_part, decoder_style_w_, styles_in);
-    style_part.colwise() += decoder_.b_ih;
-    std::vector<MatF> generated;  // frames of D x B
-    generated.reserve(frames);
-    MatF hd, head_out(D_, B), xe(2 * D_, m * B), projected;
+    product(ws.style_part, decoder_style_w_, ws.styles_in);
+    ws.style_part.colwise() += decoder_.b_ih;
+    const int windows = (frames + m - 1) / m;
+    ws.generated.resize(D_, static_cast<Eigen::Index>(windows) * m * B);  // frame f of subject i: column f B + i
+    ws.head_out.resize(D_, B);
+    ws.feedback.resize(2 * D_, static_cast<Eigen::Index>(m) * B);
+    ws.h.resize(H, B);  // the encoder's state through the rollout (the states keep theirs)
+    for (int i = 0; i < B; ++i) ws.h.col(i) = ws.batch[i]->h;
+    auto frame_of = [&](int f) { return ws.generated.middleCols(static_cast<Eigen::Index>(f) * B, B); };
     for (int done = 0; done < frames; done += m) {
-      hd = h;
-      const MatF window_start = pose;
+      ws.dh = ws.h;
+      ws.window_start = ws.pose;
       for (int k = 0; k < m; ++k) {
-        features_into(pose, velocity, x);
-        product(gi, decoder_motion_w_, x);
-        gi += style_part;
-        decoder_.gates(gi, hd, gh);
-        product(head_out, head_w_, hd);
-        head_out.colwise() += head_b_;
-        velocity = head_out.array().colwise() * vstd_.array();
+        features_into(ws.pose, ws.velocity, ws.x);
+        product(ws.dgi, decoder_motion_w_, ws.x);
+        ws.dgi += ws.style_part;
+        decoder_.gates(ws.dgi, ws.dh, ws.dgh);
+        product(ws.head_out, head_w_, ws.dh);
+        ws.head_out.colwise() += head_b_;
+        ws.velocity = ws.head_out.array().colwise() * vstd_.array();
         if (local()) {  // local velocity: into the world through the current heading
-          MatF step = velocity;
-          rotate_horizontal(step, VecF(pose.row(th_).transpose()));
-          pose += step;
+          ws.step = ws.velocity;
+          rotate_horizontal(ws.step, ws.pose.row(th_));
+          ws.pose += ws.step;
         } else {
-          pose += velocity;
+          ws.pose += ws.velocity;
         }
-        generated.push_back(pose);
+        frame_of(done + k) = ws.pose;
       }
       if (done + m < frames) {  // feed the window back into the encoder, projected at once
+        auto feed = [&](int k, const auto& prev) {
+          ws.step = frame_of(done + k) - prev;  // the velocity after the frame before
+          if (local()) rotate_horizontal(ws.step, -prev.row(th_));
+          features_into(frame_of(done + k), ws.step, ws.feedback.middleCols(static_cast<Eigen::Index>(k) * B, B));
+        };
+        feed(0, ws.window_start);
+        for (int k = 1; k < m; ++k) feed(k, frame_of(done + k - 1));
+        encoder_.project(ws.feedback, ws.feedback_projected);
         for (int k = 0; k < m; ++k) {
-          const MatF& cur = generated[done + k];
-          const MatF& prev = k > 0 ? generated[done + k - 1] : window_start;
-          MatF v = cur - prev;
-          if (local()) rotate_horizontal(v, VecF(-prev.row(th_).transpose()));
-          auto block = xe.middleCols(k * B, B);
-          features_into(cur, v, block);
-        }
-        encoder_.project(xe, projected);
-        for (int k = 0; k < m; ++k) {
-          gi = projected.middleCols(k * B, B);
-          encoder_.gates(gi, h, gh);
+          ws.gi = ws.feedback_projected.middleCols(static_cast<Eigen::Index>(k) * B, B);
+          encoder_.gates(ws.gi, ws.h, ws.gh);
         }
       }
     }
     for (int i = 0; i < B; ++i) {
-      const auto& s = static_cast<const EigenState&>(*states[lo + i]);
-      PoseSequence o(frames, info_.model_dim());
+      const auto& s = *ws.batch[i];
+      ws.rows.resize(frames, info_.model_dim());
       for (int f = 0; f < frames; ++f) {
-        o.row(f) = s.row.transpose();
-        for (int d = 0; d < D_; ++d) o(f, dims_[d]) = generated[f](d, i);
+        ws.rows.row(f) = s.row.transpose();
+        for (int d = 0; d < D_; ++d) ws.rows(f, dims_[d]) = ws.generated(d, static_cast<Eigen::Index>(f) * B + i);
       }
-      out[lo + i] = world_rows(o, s.frame);
+      model::world_rows_in_place(info_, ws.rows, s.frame, references_.empty() ? nullptr : &references_, out[i]);
     }
   }
 
+  mutable std::mutex workspace_mutex_;
+  mutable Workspace workspace_;
   std::string id_;
   int threads_;
 };

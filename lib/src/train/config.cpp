@@ -85,7 +85,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
                             "demo_min", "canonicalise", "drop_global", "local_motion"});
-  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "augment_time_warp", "augment_amplitude", "augment_posture_rad", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
+  r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "augment_time_warp", "augment_amplitude", "augment_posture_rad", "augment_mirror", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
   auto& d = c.data;
@@ -161,6 +161,9 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "train", "augment_time_warp", t.augment_time_warp);
   r.get(root, "train", "augment_amplitude", t.augment_amplitude);
   r.get(root, "train", "augment_posture_rad", t.augment_posture_rad);
+  r.get(root, "train", "augment_mirror", t.augment_mirror);
+  if (!(t.augment_mirror >= 0 && t.augment_mirror <= 1))
+    throw InputError(src, "train: augment_mirror is a probability, in [0, 1]");
   if (t.augment_time_warp < 0 || t.augment_time_warp >= 0.5 || t.augment_amplitude < 0 || t.augment_amplitude >= 1 ||
       t.augment_posture_rad < 0 || t.augment_posture_rad > 0.5)
     throw InputError(src, "train: augment_time_warp must be in [0, 0.5), augment_amplitude in [0, 1), "

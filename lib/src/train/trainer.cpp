@@ -16,6 +16,7 @@
 #include "data_parallel.hpp"
 #include "model_impl.hpp"  // stylecast_model_internal
 #include "stylecast/common/error.hpp"
+#include "stylecast/kinematics/mirror.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "stylecast/kinematics/rotation.hpp"
 #include "stylecast/train/trainer.hpp"
@@ -114,15 +115,22 @@ struct Augmentation {
   double speed = 1.0;                       // source frames per output frame
   double amplitude = 1.0;                   // scale of each joint's rotation away from its mean
   std::vector<Eigen::Quaterniond> posture;  // per joint, applied after the rotation (empty: none)
-  bool identity() const { return speed == 1.0 && amplitude == 1.0 && posture.empty(); }
+  const kinematics::MirrorMap* mirror = nullptr;  // left-right mirrored when set
+  bool identity() const { return speed == 1.0 && amplitude == 1.0 && posture.empty() && mirror == nullptr; }
 };
 
 /// Frames [start, start + count) of `poses` played at `a.speed` (linear root, slerped joints),
 /// with the amplitude and posture of `a` applied to the joints below the root. `references`:
 /// the joints' training-mean rotations (exp-maps; empty: amplitude relative to no rotation).
+/// Mirroring, when drawn, comes last.
 kinematics::PoseSequence augmented(const kinematics::PoseSequence& poses, int start, int count, const Augmentation& a,
                                    const std::vector<Eigen::Vector3d>& references) {
   if (a.identity()) return poses.middleRows(start, count);
+  if (a.mirror) {
+    Augmentation rest = a;
+    rest.mirror = nullptr;
+    return kinematics::mirrored(*a.mirror, augmented(poses, start, count, rest, references));
+  }
   const int T = static_cast<int>(poses.rows());
   const int J = (static_cast<int>(poses.cols()) - 3) / 3;
   kinematics::PoseSequence out(count, poses.cols());
@@ -165,6 +173,13 @@ class Sampler {
     std::vector<double> weights;
     for (const auto& t : takes) weights.push_back(std::max<double>(0, static_cast<double>(t.poses.rows()) - W + 1));
     pick_ = std::discrete_distribution<int>(weights.begin(), weights.end());
+    if (augment_ && cfg.train.augment_mirror > 0) {
+      try {
+        mirror_ = kinematics::mirror_map(model.info.skeleton);
+      } catch (const std::invalid_argument& e) {
+        throw InputError(cfg.source.string(), std::string("train: augment_mirror: ") + e.what());
+      }
+    }
   }
 
   /// `history_frames` >= model.history; takes too short for it are redrawn.
@@ -238,6 +253,7 @@ class Sampler {
     };
     a.speed = around_one(t.augment_time_warp);
     a.amplitude = around_one(t.augment_amplitude);
+    if (t.augment_mirror > 0 && std::bernoulli_distribution(t.augment_mirror)(rng)) a.mirror = &mirror_;
     if (t.augment_posture_rad > 0) {
       a.posture.assign(static_cast<std::size_t>(joints), Eigen::Quaterniond::Identity());
       std::normal_distribution<double> offset(0.0, t.augment_posture_rad);
@@ -257,6 +273,7 @@ class Sampler {
   std::vector<int> dims_;
   std::discrete_distribution<int> pick_;
   bool augment_;
+  kinematics::MirrorMap mirror_;  // the skeleton's, when augment_mirror > 0
 };
 
 // ---------------------------------------------------------------------------------------

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "stylecast/common/error.hpp"
+#include "stylecast/kinematics/mirror.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
 #include "test_support.hpp"
 
@@ -86,6 +87,38 @@ TEST(H36mData, CanonicalWalkingBendsTheKneesForward) {
   };
   EXPECT_GT(knees_forward(h36m_to_canonical(raw)), 0.95);
   EXPECT_LT(knees_forward(raw), 0.05);
+}
+
+TEST(H36mData, AMirroredWalkIsTheReflectedWalkWithSidesSwapped) {
+  // The training augmentation's mirror (train.augment_mirror) on real data: the skeleton's
+  // Left/Right and L_/R_ joints pair up, X is lateral, and the mirrored take's forward kinematics
+  // is the take's reflected in X, on the skeleton made exactly symmetric (H3.6M's wrist ends are
+  // 100 and 137.5 mm: the only asymmetry).
+  STYLECAST_REQUIRE_DATA("h36m/S5/walking_1.txt");
+  kinematics::Skeleton skeleton = h36m_skeleton();
+  const kinematics::MirrorMap map = kinematics::mirror_map(skeleton);
+  EXPECT_EQ(map.lateral_axis, 0);
+  EXPECT_EQ(skeleton.joint_names[map.counterpart[skeleton.find("L_Wrist_End")]], "R_Wrist_End");
+  EXPECT_EQ(skeleton.joint_names[map.counterpart[skeleton.find("RightToeBase_Site")]], "LeftToeBase_Site");
+  EXPECT_EQ(map.counterpart[skeleton.find("Head")], skeleton.find("Head"));
+  for (int j = 0; j < skeleton.joint_count(); ++j) {
+    const int c = map.counterpart[j];
+    if (c > j) skeleton.offsets[c] = {-skeleton.offsets[j].x(), skeleton.offsets[j].y(), skeleton.offsets[j].z()};
+  }
+  const kinematics::PoseSequence poses =
+      h36m_to_canonical(load_h36m_take(h36m_dir(), {5, "walking", 1}).poses).topRows(200);
+  const kinematics::PoseSequence mirror = kinematics::mirrored(map, poses);
+  double worst = 0;
+  for (Eigen::Index f = 0; f < poses.rows(); f += 7) {
+    const kinematics::JointPositions p = kinematics::forward_kinematics(skeleton, poses.row(f).transpose());
+    const kinematics::JointPositions q = kinematics::forward_kinematics(skeleton, mirror.row(f).transpose());
+    for (int j = 0; j < skeleton.joint_count(); ++j) {
+      Eigen::Vector3d reflected = p.row(map.counterpart[j]).transpose();
+      reflected.x() = -reflected.x();
+      worst = std::max(worst, (q.row(j).transpose() - reflected).norm());
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << "mm";
 }
 
 TEST(H36mFiles, KeepEvenFramesKeepsRows0_2_4) {

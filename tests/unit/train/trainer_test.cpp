@@ -112,9 +112,43 @@ TEST(Trainer, StyleAugmentationChangesTheTrainingSamplesButNotValidation) {
   }
 }
 
+TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
+  auto data = synthetic_data();
+  const fs::path plain = fresh_dir("mirror_off"), mirror = fresh_dir("mirror_on");
+  auto cfg = tiny_config(mirror, 10, 0.5);
+  cfg.train.augment_mirror = 0.5;
+  try {
+    train(cfg, data, mirror / "model");  // the chain's joints have no sides
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("augment_mirror: mirror: no joint name has a side"), std::string::npos) << e.what();
+  }
+  data.skeleton.joint_names = {"root", "LeftA", "RightA", "c"};
+  train(tiny_config(plain, 10, 0.5), data, plain / "model");
+  train(cfg, data, mirror / "model");
+  const auto bc_plain = csv_column(plain / "model" / "train_log.csv", "l_bc");
+  const auto bc_mirror = csv_column(mirror / "model" / "train_log.csv", "l_bc");
+  ASSERT_FALSE(bc_plain.empty());
+  ASSERT_EQ(bc_plain.size(), bc_mirror.size());
+  EXPECT_NE(bc_plain.front(), bc_mirror.front()) << "mirrored samples are other samples";
+  const auto val_plain = csv_column(plain / "model" / "train_log.csv", "val_l_bc");
+  const auto val_mirror = csv_column(mirror / "model" / "train_log.csv", "val_l_bc");
+  ASSERT_FALSE(val_plain.empty());
+  ASSERT_FALSE(val_mirror.empty());
+  EXPECT_EQ(val_plain.front(), val_mirror.front());
+
+  std::ofstream(plain / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  augment_mirror: 1.5\n";
+  try {
+    load_config(plain / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("augment_mirror is a probability"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }

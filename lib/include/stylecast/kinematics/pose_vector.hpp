@@ -91,8 +91,14 @@ TrajectoryDims trajectory_dims(const Skeleton& skeleton);
 /// reference's canonical frame for from_local. @pre 0 <= reference < poses.rows()
 PoseSequence to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference,
                       CanonicalFrame* frame = nullptr);
+/// The same into `out` (not `poses`), which allocates nothing when it has the size already:
+/// the node's steady state (runtime/eigen_policy.cpp).
+void to_local(const Skeleton& skeleton, const PoseSequence& poses, Eigen::Index reference, CanonicalFrame* frame,
+              PoseSequence& out);
 /// Inverse of to_local: local rows (local_dim wide) back to poses in the world frame.
 PoseSequence from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame);
+/// The same into `out` (not `local`).
+void from_local(const Skeleton& skeleton, const PoseSequence& local, const CanonicalFrame& frame, PoseSequence& out);
 
 /// Exponential maps are discontinuous where a rotation angle crosses pi (the map jumps to the
 /// opposite axis), and joints whose rest orientation is far from their parent's (Bandai-Namco

@@ -77,9 +77,17 @@ struct ModelInfo {
 PoseSequence model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
                         kinematics::CanonicalFrame* frame,
                         const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
+/// The same into `out`, which allocates nothing when it has the size already (the node's
+/// steady state); `out` may be `poses` when the model does not canonicalise.
+void model_rows(const ModelInfo& info, const PoseSequence& poses, Eigen::Index reference,
+                kinematics::CanonicalFrame* frame, const std::vector<Eigen::Quaterniond>* reference_quaternions,
+                PoseSequence& out);
 /// Inverse of model_rows: generated rows back to world poses.
 PoseSequence world_rows(const ModelInfo& info, PoseSequence rows, const kinematics::CanonicalFrame& frame,
                         const std::vector<Eigen::Quaterniond>* reference_quaternions = nullptr);
+/// The same into `out` (not `rows`); `rows` is used up (its rotations made absolute).
+void world_rows_in_place(const ModelInfo& info, PoseSequence& rows, const kinematics::CanonicalFrame& frame,
+                         const std::vector<Eigen::Quaterniond>* reference_quaternions, PoseSequence& out);
 
 /// Identity of a skeleton for a model: Skeleton::stable_id with the translation joint's
 /// offset ignored (its position channels replace it; Bandai-Namco files differ there by

@@ -7,7 +7,7 @@
 //   model: {hidden, behavior_hidden, latent, history, window, horizon, demo_length, demo_min,
 //           canonicalise, drop_global, local_motion}
 //   train: {steps, batch, lr, lr_decay, lr_final, clip, weight_decay, augment_time_warp, augment_amplitude,
-//           augment_posture_rad, lambda_info, info_loss, bc_loss, lambda_style,
+//           augment_posture_rad, augment_mirror, lambda_info, info_loss, bc_loss, lambda_style,
 //           history_max, beta_kl, validate_every, validation_samples, seed, threads,
 //           max_minutes, log_every, checkpoint_dir}
 //
@@ -83,6 +83,9 @@ struct TrainConfig {
   double augment_time_warp = 0.0;
   double augment_amplitude = 0.0;
   double augment_posture_rad = 0.0;
+  /// Probability that a training sample is replayed left-right mirrored (kinematics/mirror.hpp):
+  /// the same motion by the subject's mirror image, a second body of data for free. 0: off.
+  double augment_mirror = 0.0;
   int validate_every = 200;
   int validation_samples = 256;
   std::uint64_t seed = 1;
