@@ -177,7 +177,8 @@ msgs::SubjectStatus subject_status(const runtime::SubjectSummary& summary) {
 
 msgs::PredictedWindow window(const runtime::ComputedWindow& computed, const transport::PositionFrame& positions) {
   msgs::PredictedWindow w = transport::window_to_msg(*computed.skeleton, computed.poses, computed.first_frame_index,
-                                                     computed.frame_time_s, positions, computed.spread);
+                                                     computed.frame_time_s, positions, computed.spread,
+                                                     computed.skeleton_id);
   w.mutable_header()->set_subject_id(computed.subject);
   *w.mutable_header()->mutable_capture_time() = transport::to_timestamp(computed.capture_time);
   *w.mutable_first_frame_time() = transport::to_timestamp(

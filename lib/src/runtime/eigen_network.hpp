@@ -33,15 +33,26 @@ inline const MatF& param(const std::map<std::string, MatF>& p, const std::string
 }
 
 /// out = W x. A single column goes to BLAS as a matrix-vector product (sgemv), which at
-/// batch 1 costs less than sgemm's packing.
+/// batch 1 costs less than sgemm's packing. Several columns go to sgemm with beta = 0: Eigen's
+/// own route zeroes the destination first and adds to it, a pass over out (W's rows x the batch)
+/// for nothing, 3 % of a 400-subject tick. `x`: a matrix or a block of columns of one.
 template <typename X>
 void product(MatF& out, const MatF& W, const X& x) {
+  out.resize(W.rows(), x.cols());
   if (x.cols() == 1) {
-    out.resize(W.rows(), 1);
     out.col(0).noalias() = W * x.col(0);
-  } else {
-    out.noalias() = W * x;
+    return;
   }
+#ifdef EIGEN_USE_BLAS
+  static_assert(!X::IsRowMajor, "product: x must be column-major");
+  const int m = static_cast<int>(W.rows()), n = static_cast<int>(x.cols()), k = static_cast<int>(W.cols());
+  const int lda = static_cast<int>(W.outerStride()), ldb = static_cast<int>(x.outerStride()), ldc = m;
+  if (x.rows() != W.cols()) throw std::invalid_argument("product: sizes do not agree");
+  const float one = 1.0f, zero = 0.0f;
+  sgemm_("N", "N", &m, &n, &k, &one, W.data(), &lda, x.data(), &ldb, &zero, out.data(), &ldc);
+#else
+  out.noalias() = W * x;
+#endif
 }
 
 struct Gru {

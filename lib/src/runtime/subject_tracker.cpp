@@ -639,6 +639,7 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
       ComputedWindow w;
       w.subject = s.id;
       w.skeleton = &*s.skeleton;
+      w.skeleton_id = s.skeleton_id;
       w.frame_time_s = s.stream_frame_time_s > 0 ? s.stream_frame_time_s : predictor_.frame_time_s();
       if (spread) {
         const auto published = window_positions(*s.skeleton, rollouts[0]);

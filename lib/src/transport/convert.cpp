@@ -274,8 +274,10 @@ PositionChange position_change(const std::string& from_unit, int from_up, const 
 
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
                                     std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions,
-                                    const Eigen::MatrixXd& spread) {
-  const PoseLayout layout = PoseLayout::of(skeleton);
+                                    const Eigen::MatrixXd& spread, std::uint64_t skeleton_id) {
+  const PoseLayout layout = skeleton_id != 0 ? PoseLayout{skeleton_id, skeleton.joint_count(), skeleton.length_unit,
+                                                          skeleton.up_axis}
+                                             : PoseLayout::of(skeleton);
   const PositionChange change = position_change(skeleton.length_unit, skeleton.up_axis, positions.unit, positions.up_axis);
   const Eigen::Matrix3d M = change.scale * change.rotation;
   msgs::PredictedWindow msg;

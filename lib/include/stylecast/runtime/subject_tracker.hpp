@@ -188,6 +188,7 @@ struct Notice {
 struct ComputedWindow {
   std::string subject;
   const kinematics::Skeleton* skeleton = nullptr;  ///< the subject's (valid until its next message)
+  std::uint64_t skeleton_id = 0;                   ///< its stable_id
   kinematics::PoseSequence poses;                  ///< horizon x pose_dim, world frame
   std::uint64_t first_frame_index = 0;             ///< the frame after the last observed one
   double frame_time_s = 0;

@@ -68,9 +68,11 @@ struct PositionFrame {
 };
 
 /// `spread` (frames x joints, the skeleton's length unit; empty: none) becomes joint_spread.
+/// `skeleton_id`: the skeleton's stable_id when the caller keeps it (a node writes hundreds of
+/// windows a tick for a few skeletons); 0: hashed here.
 msgs::PredictedWindow window_to_msg(const kinematics::Skeleton& skeleton, const kinematics::PoseSequence& predicted,
                                     std::uint64_t first_frame_index, double frame_time_s, const PositionFrame& positions = {},
-                                    const Eigen::MatrixXd& spread = Eigen::MatrixXd());
+                                    const Eigen::MatrixXd& spread = Eigen::MatrixXd(), std::uint64_t skeleton_id = 0);
 
 /// A PredictedWindow's frames in the canonical layout.
 struct WindowPoses {
