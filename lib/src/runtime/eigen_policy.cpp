@@ -31,7 +31,7 @@ class EigenState final : public PredictorState {
   // The encoder state, and the input features of observed frames not yet stepped into it
   // (columns [0, pending) of `inputs`; stepped for all subjects at once at the next rollout).
   mutable VecF h;
-  mutable MatF inputs;  // 2D x capacity, sized with the state
+  mutable MatF inputs;  // 2D x capacity: grows to the most frames ever pending (then stays)
   mutable int pending = 0;
   // A model whose encoder does not run on (ModelConfig::encoder_runs_on): the input features
   // of the last `history` frames (a ring: oldest at recent_start), re-encoded from a zero state
@@ -96,7 +96,8 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
   std::unique_ptr<PredictorState> new_state() const override {
     auto s = std::make_unique<EigenState>();
     s->h = VecF::Zero(info_.config.hidden);
-    s->inputs.resize(2 * D_, std::max(kPendingCapacity, info_.config.history));
+    // A node holds up to a thousand states: each gets what it needs as it needs it (the inputs
+    // grow with the frames pending between its windows), not a worst case up front.
     if (!info_.config.encoder_runs_on()) s->recent.resize(2 * D_, info_.config.history);
     return s;
   }
@@ -194,7 +195,11 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
 
   /// The column of the state's inputs this frame's features go to.
   Eigen::Block<MatF, Eigen::Dynamic, 1, true> input_column(EigenState& s) const {
-    if (info_.config.encoder_runs_on()) return s.inputs.col(s.pending++);
+    if (info_.config.encoder_runs_on()) {
+      if (s.pending == s.inputs.cols())  // observe flushes at kPendingCapacity
+        s.inputs.conservativeResize(2 * D_, std::min<Eigen::Index>(kPendingCapacity, std::max<Eigen::Index>(4, 2 * s.inputs.cols())));
+      return s.inputs.col(s.pending++);
+    }
     const int H = info_.config.history;
     if (s.recent_count < H) return s.recent.col((s.recent_start + s.recent_count++) % H);
     auto col = s.recent.col(s.recent_start);  // the oldest makes room
@@ -217,8 +222,18 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
       total += states[i]->pending;
     }
     ws.encoder_in.resize(2 * D_, total);
-    for (int i = 0; i < B; ++i)
-      ws.encoder_in.middleCols(ws.first[i], states[i]->pending) = states[i]->inputs.leftCols(states[i]->pending);
+    for (int i = 0; i < B; ++i) {
+      const EigenState& s = *states[i];
+      if (info_.config.encoder_runs_on()) {
+        ws.encoder_in.middleCols(ws.first[i], s.pending) = s.inputs.leftCols(s.pending);
+        continue;
+      }
+      // The last `history` frames, oldest first, as MotionModel::rollout(history) reads them:
+      // the first frame without a velocity.
+      const int T = info_.config.history;
+      for (int k = 0; k < s.pending; ++k) ws.encoder_in.col(ws.first[i] + k) = s.recent.col((s.recent_start + k) % T);
+      ws.encoder_in.col(ws.first[i]).tail(D_).setZero();
+    }
     encoder_.project(ws.encoder_in, ws.projected);
     ws.h.resize(H, B);
     ws.gi.setZero(3 * H, B);
@@ -251,13 +266,8 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
     ws.batch.clear();
     for (int i = 0; i < B; ++i) {
       const auto* s = static_cast<const EigenState*>(states[i]);
-      if (!cfg.encoder_runs_on()) {
-        // The last `history` frames as MotionModel::rollout(history) reads them: from a zero
-        // state, the first frame without a velocity.
+      if (!cfg.encoder_runs_on()) {  // re-encoded from a zero state (flush_pending reads the ring)
         s->h.setZero();
-        for (int k = 0; k < s->recent_count; ++k)
-          s->inputs.col(k) = s->recent.col((s->recent_start + k) % cfg.history);
-        s->inputs.col(0).tail(D_).setZero();
         s->pending = s->recent_count;
       }
       ws.batch.push_back(s);
