@@ -152,12 +152,19 @@ struct EigenNetwork {
                                   " values");
     const Eigen::Index L = std::min<Eigen::Index>(demo_in.rows(), info_.config.demo_length);
     const MatF M = modelled_rows(model_rows(demo_in.topRows(L), 0, nullptr));  // D x L
-    MatF h = MatF::Zero(behavior_.hidden, 1), gi, gh;
-    VecF x(2 * D_);
+    // Every frame's input projection in one product (W_ih read once, not L times: two thirds of
+    // the encoder's work, and a node re-encodes a subject's style every second); only the
+    // recurrent part is sequential.
+    MatF x(2 * D_, L), projected;
     for (Eigen::Index t = 0; t < L; ++t) {
-      x.head(D_) = pose_features(M.col(t));
-      x.tail(D_) = velocity_features(M.col(t > 0 ? t - 1 : 0), M.col(t));
-      behavior_.step(x, h, gi, gh);
+      x.col(t).head(D_) = pose_features(M.col(t));
+      x.col(t).tail(D_) = velocity_features(M.col(t > 0 ? t - 1 : 0), M.col(t));
+    }
+    behavior_.project(x, projected);
+    MatF h = MatF::Zero(behavior_.hidden, 1), gi, gh;
+    for (Eigen::Index t = 0; t < L; ++t) {
+      gi = projected.col(t);
+      behavior_.gates(gi, h, gh);
     }
     return behavior_head_w_ * h.col(0) + behavior_head_b_;
   }
