@@ -148,7 +148,7 @@ TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }
