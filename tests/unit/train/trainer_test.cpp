@@ -81,6 +81,33 @@ TEST(Trainer, FrameL2BehaviourCloningIsTheMeanFrameNormAndDecreases) {
 }
 
 // Style augmentation changes what the model trains on, never what it is validated on.
+/// The run in `other` trained on other samples than the one in `plain` (its first training loss
+/// differs, every one finite) but validated on the same (step 0: the same loss).
+void expect_other_training_samples_same_validation(const fs::path& plain, const fs::path& other) {
+  const auto bc_plain = csv_column(plain / "model" / "train_log.csv", "l_bc");
+  const auto bc_other = csv_column(other / "model" / "train_log.csv", "l_bc");
+  ASSERT_FALSE(bc_plain.empty());
+  ASSERT_EQ(bc_plain.size(), bc_other.size());
+  EXPECT_NE(bc_plain.front(), bc_other.front()) << "augmented samples are other samples";
+  for (double v : bc_other) EXPECT_TRUE(std::isfinite(v));
+  const auto val_plain = csv_column(plain / "model" / "train_log.csv", "val_l_bc");
+  const auto val_other = csv_column(other / "model" / "train_log.csv", "val_l_bc");
+  ASSERT_FALSE(val_plain.empty());
+  ASSERT_FALSE(val_other.empty());
+  EXPECT_EQ(val_plain.front(), val_other.front());
+}
+
+/// A config whose train section is `train_line` is refused with `message`.
+void expect_train_key_refused(const fs::path& dir, const std::string& train_line, const std::string& message) {
+  std::ofstream(dir / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  " << train_line << "\n";
+  try {
+    load_config(dir / "bad.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find(message), std::string::npos) << e.what();
+  }
+}
+
 TEST(Trainer, StyleAugmentationChangesTheTrainingSamplesButNotValidation) {
   const auto data = synthetic_data();
   const fs::path plain = fresh_dir("augment_off"), augmented = fresh_dir("augment_on");
@@ -90,26 +117,8 @@ TEST(Trainer, StyleAugmentationChangesTheTrainingSamplesButNotValidation) {
   cfg.train.augment_amplitude = 0.15;
   cfg.train.augment_posture_rad = 0.05;
   train(cfg, data, augmented / "model");
-  const auto bc_plain = csv_column(plain / "model" / "train_log.csv", "l_bc");
-  const auto bc_augmented = csv_column(augmented / "model" / "train_log.csv", "l_bc");
-  ASSERT_FALSE(bc_plain.empty());
-  ASSERT_EQ(bc_plain.size(), bc_augmented.size());
-  EXPECT_NE(bc_plain.front(), bc_augmented.front()) << "augmented samples are other samples";
-  for (double v : bc_augmented) EXPECT_TRUE(std::isfinite(v));
-  // Step 0 validates the untrained model: the same validation samples, the same loss.
-  const auto val_plain = csv_column(plain / "model" / "train_log.csv", "val_l_bc");
-  const auto val_augmented = csv_column(augmented / "model" / "train_log.csv", "val_l_bc");
-  ASSERT_FALSE(val_plain.empty());
-  ASSERT_FALSE(val_augmented.empty());
-  EXPECT_EQ(val_plain.front(), val_augmented.front());
-
-  std::ofstream(plain / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  augment_time_warp: 0.7\n";
-  try {
-    load_config(plain / "bad.yaml");
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(e.message().find("augment_time_warp must be in [0, 0.5)"), std::string::npos) << e.what();
-  }
+  expect_other_training_samples_same_validation(plain, augmented);
+  expect_train_key_refused(plain, "augment_time_warp: 0.7", "augment_time_warp must be in [0, 0.5)");
 }
 
 TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
@@ -126,24 +135,8 @@ TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
   data.skeleton.joint_names = {"root", "LeftA", "RightA", "c"};
   train(tiny_config(plain, 10, 0.5), data, plain / "model");
   train(cfg, data, mirror / "model");
-  const auto bc_plain = csv_column(plain / "model" / "train_log.csv", "l_bc");
-  const auto bc_mirror = csv_column(mirror / "model" / "train_log.csv", "l_bc");
-  ASSERT_FALSE(bc_plain.empty());
-  ASSERT_EQ(bc_plain.size(), bc_mirror.size());
-  EXPECT_NE(bc_plain.front(), bc_mirror.front()) << "mirrored samples are other samples";
-  const auto val_plain = csv_column(plain / "model" / "train_log.csv", "val_l_bc");
-  const auto val_mirror = csv_column(mirror / "model" / "train_log.csv", "val_l_bc");
-  ASSERT_FALSE(val_plain.empty());
-  ASSERT_FALSE(val_mirror.empty());
-  EXPECT_EQ(val_plain.front(), val_mirror.front());
-
-  std::ofstream(plain / "bad.yaml") << "data:\n  kind: h36m\n  dir: x\ntrain:\n  augment_mirror: 1.5\n";
-  try {
-    load_config(plain / "bad.yaml");
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(e.message().find("augment_mirror is a probability"), std::string::npos) << e.what();
-  }
+  expect_other_training_samples_same_validation(plain, mirror);
+  expect_train_key_refused(plain, "augment_mirror: 1.5", "augment_mirror is a probability");
 }
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
