@@ -18,6 +18,7 @@ constexpr int kFormatVersion = 1;
 // Bounds of model.json's sizes (json_config, skeleton_from_json).
 constexpr int kMaxUnits = 2048;     // hidden, behavior_hidden, latent
 constexpr int kMaxFrames = 100000;  // history, window, horizon, demo lengths
+constexpr int kMaxMemoryQuery = 128;  // the query and key maps read memory_query x D values
 constexpr int kMaxJoints = 10000;
 
 }  // namespace
@@ -72,6 +73,13 @@ void validate_info(const ModelInfo& info) {
       c.demo_length < 2 || c.demo_min < 2)
     throw std::invalid_argument("model: configuration sizes must be positive (history, demo_length >= 2)");
   if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
+  if (c.memory_keys < 0 || c.memory_query < 1)
+    throw std::invalid_argument("model: memory_keys must be >= 0 and memory_query >= 1");
+  if (c.has_memory() && c.encoder_runs_on())
+    throw std::invalid_argument("model: a history memory needs a model that re-encodes its last `history` frames "
+                                "(history_max = history)");
+  if (c.has_memory() && c.memory_slots(c.history) < 1)
+    throw std::invalid_argument("model: a history memory needs history > memory_query + window");
   if (c.local_motion != c.canonicalise)
     throw std::invalid_argument(c.canonicalise ? "model: canonicalise without local_motion is the first locomotion models' "
                                                  "representation (re-encoding every window), no longer read: retrain"
@@ -98,7 +106,8 @@ json config_json(const ModelConfig& c) {
           {"window", c.window},           {"horizon", c.horizon},
           {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
           {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
-          {"local_motion", c.local_motion}, {"history_max", c.history_max}};
+          {"local_motion", c.local_motion}, {"history_max", c.history_max},
+          {"memory_keys", c.memory_keys}, {"memory_query", c.memory_query}};
 }
 
 ModelConfig json_config(const json& j) {
@@ -117,6 +126,8 @@ ModelConfig json_config(const json& j) {
   c.drop_global = j.at("drop_global").get<bool>();
   c.local_motion = j.value("local_motion", false);  // absent in the first models
   if (j.contains("history_max")) c.history_max = json_int(j.at("history_max"), "history_max", 0, kMaxFrames);
+  if (j.contains("memory_keys")) c.memory_keys = json_int(j.at("memory_keys"), "memory_keys", 0, kMaxUnits);
+  if (j.contains("memory_query")) c.memory_query = json_int(j.at("memory_query"), "memory_query", 1, kMaxMemoryQuery);
   return c;
 }
 

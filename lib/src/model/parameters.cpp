@@ -21,8 +21,13 @@ std::vector<ParameterShape> parameter_shapes(const ModelInfo& info) {
                                        {prefix + "bias_ih" + suffix, 3 * hidden, 1, 1},
                                        {prefix + "bias_hh" + suffix, 3 * hidden, 1, 1}};
   };
+  // A history memory: the decoder also reads the attended velocities (D), and the query and key
+  // maps read M frames of velocity features.
+  const bool memory = info.config.has_memory();
+  const long K = info.config.memory_keys, MD = info.config.memory_query * D;
   std::vector<ParameterShape> out;
-  for (auto&& part : {gru("policy.encoder.", "_l0", 2 * D, H), gru("policy.decoder.", "", 2 * D + Z, H),
+  if (memory) out.insert(out.end(), {{"policy.memory_query.weight", K, MD, 2}, {"policy.memory_key.weight", K, MD, 2}});
+  for (auto&& part : {gru("policy.encoder.", "_l0", 2 * D, H), gru("policy.decoder.", "", 2 * D + Z + (memory ? D : 0), H),
                       std::vector<ParameterShape>{{"policy.head.weight", D, H, 2}, {"policy.head.bias", D, 1, 1}},
                       gru("behavior.gru.", "_l0", 2 * D, Hb),
                       std::vector<ParameterShape>{{"behavior.head.weight", 2 * Z, Hb, 2}, {"behavior.head.bias", 2 * Z, 1, 1}}})

@@ -129,6 +129,16 @@ class Episodes {
     }
     pose0_ = pose;
     velocity0_ = velocity;
+    if (net.info_.config.has_memory()) {  // each episode's memory over its own history
+      memory_.resize(N_);
+      MatF v(D, H_);
+      for (int i = 0; i < N_; ++i) {
+        v.col(0).setZero();  // frame 0 has no velocity (and no key reads it)
+        for (int t = 1; t < H_; ++t) v.col(t) = net.velocity_features(windows[i].col(t - 1), windows[i].col(t));
+        net.memory_of(v, memory_[i]);
+        tails_.push_back(memory_[i].tail);
+      }
+    }
   }
 
   int count() const { return N_; }
@@ -159,13 +169,22 @@ class Episodes {
     pose_[0] = pose0_;
     velocity_[0] = velocity0_;
     const MatF bs = b.replicate(1, N_);
-    MatF h = h0_, x(2 * D + net.info_.config.latent, N_), head;
+    const int Z = net.info_.config.latent;
+    const bool memory = !memory_.empty();
+    MatF h = h0_, x(2 * D + Z + (memory ? D : 0), N_), head;
+    for (int i = 0; memory && i < N_; ++i) memory_[i].tail = tails_[i];  // every pass starts from the history
     for (int j = 0; j < W; ++j) {
       MatF hd = h;
+      for (auto& mem : memory_)
+        if (!mem.empty()) net.attend(mem);
       for (int k = 0; k < m; ++k) {
         const int t = j * m + k;
         net.features_into(pose_[t], velocity_[t], x);
-        x.bottomRows(bs.rows()) = bs;
+        x.middleRows(2 * D, Z) = bs;
+        for (int i = 0; memory && i < N_; ++i) {  // constant in the backward pass (the query reads no gradient)
+          if (memory_[i].empty()) x.col(i).tail(D).setZero();
+          else x.col(i).tail(D) = memory_[i].attended.col(k);
+        }
         gru_forward(net.decoder_, x, hd, dec_[t]);
         product(head, net.head_w_, hd);
         head.colwise() += net.head_b_;
@@ -177,11 +196,15 @@ class Episodes {
       }
       if (j + 1 < W) {  // the window fed back into the encoder
         MatF xe(2 * D, N_);
+        MatF generated(D, m * N_);  // velocity features of the window, episode i's at columns i m ..
         for (int k = 0; k < m; ++k) {
           const int t = j * m + k;
           net.features_into(pose_[t + 1], feedback_velocity(net, t), xe);
           gru_forward(net.encoder_, xe, h, enc_[j * m + k]);
+          for (int i = 0; memory && i < N_; ++i) generated.col(static_cast<Eigen::Index>(i) * m + k) = xe.col(i).segment(D, D);
         }
+        for (int i = 0; memory && i < N_; ++i)
+          if (!memory_[i].empty()) net.advance_tail(memory_[i], generated.middleCols(static_cast<Eigen::Index>(i) * m, m));
       }
     }
   }
@@ -259,7 +282,7 @@ class Episodes {
         gru_backward(net.decoder_, dec_[t], dhd, dx, grad_dec);
         dP[t] += (dx.topRows(D).array().colwise() * pose_scale.array()).matrix();
         dV[t] += (dx.middleRows(D, D).array().colwise() * vel_scale.array()).matrix();
-        grad_b += dx.bottomRows(Z).rowwise().sum();
+        grad_b += dx.middleRows(2 * D, Z).rowwise().sum();
       }
       dh_next = j + 1 < W ? MatF(dhd + dh_enc) : dhd;
     }
@@ -279,6 +302,10 @@ class Episodes {
   // decoder's and the encoder's steps, the rotated velocity added at each step.
   std::vector<MatF> pose_, velocity_, rotated_;
   std::vector<GruStep> dec_, enc_;
+  // A history memory: each episode's, and its query input from the history (forward() starts
+  // every pass from it).
+  std::vector<EigenNetwork::Memory> memory_;
+  std::vector<VecF> tails_;
 };
 
 void check(const EigenNetwork& net, const PoseSequence& demo, const model::AdaptOptions& o) {

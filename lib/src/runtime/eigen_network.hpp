@@ -117,8 +117,15 @@ struct EigenNetwork {
     std_ = n.std;
     vstd_ = n.velocity_std;
     mask_ = VecF::Ones(D_);
-    if (decoder_.w_ih.cols() != 2 * D_ + info_.config.latent)
-      throw std::invalid_argument("eigen policy: the decoder's input is not [pose ; velocity ; b]");
+    const auto& c = info_.config;
+    if (c.has_memory()) {
+      memory_query_w_ = param(p, "policy.memory_query.weight");
+      memory_key_w_ = param(p, "policy.memory_key.weight");
+    }
+    if (decoder_.w_ih.cols() != 2 * D_ + c.latent + (c.has_memory() ? D_ : 0))
+      throw std::invalid_argument(c.has_memory()
+                                      ? "eigen policy: the decoder's input is not [pose ; velocity ; b ; attended velocity]"
+                                      : "eigen policy: the decoder's input is not [pose ; velocity ; b]");
     split_decoder_input();
     for (const auto& r : n.rotation_references) references_.push_back(kinematics::expmap_to_quaternion(r));
     if (info_.config.canonicalise) {
@@ -131,10 +138,68 @@ struct EigenNetwork {
     }
   }
 
-  /// decoder_motion_w_ / decoder_style_w_ from decoder_.w_ih (after the decoder changed).
+  /// decoder_motion_w_ / decoder_style_w_ / decoder_memory_w_ from decoder_.w_ih (after the
+  /// decoder changed).
   void split_decoder_input() {
     decoder_motion_w_ = decoder_.w_ih.leftCols(2 * D_);
-    decoder_style_w_ = decoder_.w_ih.rightCols(info_.config.latent);
+    decoder_style_w_ = decoder_.w_ih.middleCols(2 * D_, info_.config.latent);
+    if (info_.config.has_memory()) decoder_memory_w_ = decoder_.w_ih.rightCols(D_);
+  }
+
+  /// A history memory (ModelConfig::memory_keys, MotionModel::Impl::memory_of) over the velocity
+  /// features of T frames, oldest first (D x T; frame 0's never read).
+  struct Memory {
+    MatF keys;    // keys x K
+    MatF values;  // m D x K: the m frames after each key's sub-sequence, frame-major
+    VecF tail;    // M D: the last M frames, the next window's query input
+    MatF windows;        // M D x K: the keys' sub-sequences
+    VecF query, scores;  // scratch of attend()
+    MatF attended;  // D x m: the current window's attended velocity per step
+    bool empty() const { return keys.cols() == 0; }
+  };
+  /// `velocities`: D x T, contiguous. No key (T <= M + m) leaves the memory empty.
+  template <typename V>
+  void memory_of(const V& velocities, Memory& out) const {
+    const auto& c = info_.config;
+    const int T = static_cast<int>(velocities.cols()), M = c.memory_query, m = c.window;
+    const int K = std::max(0, c.memory_slots(T));
+    if (K == 0) {
+      out.keys.resize(c.memory_keys, 0);
+      return;
+    }
+    // Consecutive frames of a column-major D x T matrix are one flat run: frames s .. s+M-1 are
+    // column s of a (M D) x K view with outer stride D (overlapping columns, which BLAS does not
+    // take: copied into `windows` first).
+    using View = Eigen::Map<const MatF, 0, Eigen::OuterStride<>>;
+    const float* v = velocities.data();
+    out.windows = View(v + D_, M * D_, K, Eigen::OuterStride<>(D_));
+    product(out.keys, memory_key_w_, out.windows);
+    out.values = View(v + static_cast<Eigen::Index>(1 + M) * D_, m * D_, K, Eigen::OuterStride<>(D_));
+    out.tail = Eigen::Map<const VecF>(v + static_cast<Eigen::Index>(T - M) * D_, M * D_);
+  }
+  /// memory.attended for the query input memory.tail (softmax over the keys).
+  void attend(Memory& memory) const {
+    const int m = info_.config.window;
+    memory.query.noalias() = memory_query_w_ * memory.tail;
+    memory.scores.noalias() = memory.keys.transpose() * memory.query;
+    memory.scores *= 1.0f / std::sqrt(static_cast<float>(info_.config.memory_keys));
+    memory.scores = (memory.scores.array() - memory.scores.maxCoeff()).exp().matrix();
+    memory.scores /= memory.scores.sum();
+    memory.attended.resize(D_, m);
+    Eigen::Map<VecF>(memory.attended.data(), static_cast<Eigen::Index>(m) * D_).noalias() = memory.values * memory.scores;
+  }
+  /// The next query input after a window whose velocity features are `generated` (D x m).
+  template <typename G>
+  void advance_tail(Memory& memory, const G& generated) const {
+    const int M = info_.config.memory_query, m = info_.config.window;
+    if (m >= M) {
+      for (int j = 0; j < M; ++j) memory.tail.segment(static_cast<Eigen::Index>(j) * D_, D_) = generated.col(m - M + j);
+      return;
+    }
+    const Eigen::Index keep = static_cast<Eigen::Index>(M - m) * D_;
+    float* t = memory.tail.data();
+    std::copy(t + static_cast<Eigen::Index>(m) * D_, t + static_cast<Eigen::Index>(M) * D_, t);  // forward: no temporary
+    for (int j = 0; j < m; ++j) memory.tail.segment(keep + static_cast<Eigen::Index>(j) * D_, D_) = generated.col(j);
   }
 
   /// Mean of q_phi(b | demo) over the first demo_length frames (pose_dim wide, >= 2 frames).
@@ -219,7 +284,9 @@ struct EigenNetwork {
   model::ModelInfo info_;
   Gru encoder_, decoder_, behavior_;
   MatF head_w_, behavior_head_w_;
-  MatF decoder_motion_w_, decoder_style_w_;  // the decoder's W_ih split: [pose ; velocity] | b
+  MatF decoder_motion_w_, decoder_style_w_;  // the decoder's W_ih split: [pose ; velocity] | b | attended
+  MatF decoder_memory_w_;                     // (empty without a history memory)
+  MatF memory_query_w_, memory_key_w_;
   VecF head_b_, behavior_head_b_;
   std::vector<int> dims_;
   int D_ = 0;

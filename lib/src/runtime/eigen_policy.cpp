@@ -52,6 +52,10 @@ struct Workspace {
   MatF encoder_in, projected, feedback_projected, h, gi, gh, before;
   MatF dh, dgi, dgh, x, styles_in, style_part, pose, velocity, head_out, window_start, step, feedback, generated;
   PoseSequence rows;  // one subject's generated rows
+  // A history memory: each subject's, its ring's velocity features oldest first, the decoder's
+  // memory input of one step (D x B) and its projection.
+  std::vector<EigenNetwork::Memory> memories;
+  MatF velocities, memory_in, memory_part, generated_velocity;
 };
 
 class EigenPredictor final : public Predictor, private EigenNetwork {
@@ -285,8 +289,20 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
       ws.velocity.col(i) = s.velocity;
       ws.styles_in.col(i) = *styles[i];
     }
-    // The decoder reads [pose ; velocity ; b]; b is the same for every step of the rollout, so
-    // its part of the input projection (with the bias) is computed once.
+    const bool memory = cfg.has_memory();
+    if (memory) {  // memory models re-encode their ring: it holds the last `history` frames
+      ws.memories.resize(B);
+      for (int i = 0; i < B; ++i) {
+        const auto& s = *ws.batch[i];
+        const int T = s.recent_count, R = cfg.history;
+        ws.velocities.resize(D_, T);
+        for (int t = 0; t < T; ++t) ws.velocities.col(t) = s.recent.col((s.recent_start + t) % R).tail(D_);
+        memory_of(ws.velocities, ws.memories[i]);
+      }
+      ws.memory_in.resize(D_, B);
+    }
+    // The decoder reads [pose ; velocity ; b (; attended)]; b is the same for every step of the
+    // rollout, so its part of the input projection (with the bias) is computed once.
     product(ws.style_part, decoder_style_w_, ws.styles_in);
     ws.style_part.colwise() += decoder_.b_ih;
     const int windows = (frames + m - 1) / m;
@@ -299,10 +315,22 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
     for (int done = 0; done < frames; done += m) {
       ws.dh = ws.h;
       ws.window_start = ws.pose;
+      if (memory)
+        for (auto& mem : ws.memories)
+          if (!mem.empty()) attend(mem);
       for (int k = 0; k < m; ++k) {
         features_into(ws.pose, ws.velocity, ws.x);
         product(ws.dgi, decoder_motion_w_, ws.x);
         ws.dgi += ws.style_part;
+        if (memory) {
+          for (int i = 0; i < B; ++i) {
+            const auto& mem = ws.memories[i];
+            if (mem.empty()) ws.memory_in.col(i).setZero();
+            else ws.memory_in.col(i) = mem.attended.col(k);
+          }
+          product(ws.memory_part, decoder_memory_w_, ws.memory_in);
+          ws.dgi += ws.memory_part;
+        }
         decoder_.gates(ws.dgi, ws.dh, ws.dgh);
         product(ws.head_out, head_w_, ws.dh);
         ws.head_out.colwise() += head_b_;
@@ -324,6 +352,15 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
         };
         feed(0, ws.window_start);
         for (int k = 1; k < m; ++k) feed(k, frame_of(done + k - 1));
+        if (memory) {  // the next query: the last M frames' velocities, generated ones included
+          ws.generated_velocity.resize(D_, m);
+          for (int i = 0; i < B; ++i) {
+            if (ws.memories[i].empty()) continue;
+            for (int k = 0; k < m; ++k)
+              ws.generated_velocity.col(k) = ws.feedback.col(static_cast<Eigen::Index>(k) * B + i).segment(D_, D_);
+            advance_tail(ws.memories[i], ws.generated_velocity);
+          }
+        }
         encoder_.project(ws.feedback, ws.feedback_projected);
         for (int k = 0; k < m; ++k) {
           ws.gi = ws.feedback_projected.middleCols(static_cast<Eigen::Index>(k) * B, B);

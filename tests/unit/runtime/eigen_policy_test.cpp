@@ -228,5 +228,88 @@ TEST_P(EigenMatchesTorch, TheEncoderSeesTheHistoryLengthsTrainingSaw) {
 
 INSTANTIATE_TEST_SUITE_P(ShippedModels, EigenMatchesTorch, ::testing::Values("h36m", "bandai-locomotion"));
 
+// A history memory (ModelConfig::memory_keys) on the H3.6M model's layout, with random weights
+// where an untrained model has zeros (the head) and in the query and key maps: both paths give
+// the same windows for histories with every key, with a few and with none (shorter than M + m),
+// for queries shorter and longer than a window (the next window's query then mixes observed and
+// generated frames), one subject at a time and as one batch.
+TEST(EigenHistoryMemory, SameWindowsOnBothPathsForEveryHistoryLength) {
+  const auto dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / "h36m";
+  model::ModelInfo info = model::read_model_info(dir);
+  const int m = info.config.window;
+  for (int query : {5, 12}) {
+    SCOPED_TRACE("memory_query " + std::to_string(query));
+    info.config.memory_keys = 16;
+    info.config.memory_query = query;
+    model::ModelParameters p{info, model::MotionModel(info, 3).parameters()};
+    std::mt19937 rng(11);
+    std::normal_distribution<float> normal(0.0f, 1.0f);
+    for (auto& [name, value] : p.parameters)
+      if (name.rfind("policy.head.", 0) == 0 || name.rfind("policy.memory_", 0) == 0)
+        value = value.unaryExpr([&](float) { return 0.1f * normal(rng); });
+    auto torch_model = std::make_shared<model::MotionModel>(model::MotionModel::from_parameters(p));
+    const auto torch_path = make_torch_predictor(torch_model, "m");
+    const auto eigen_path = make_eigen_predictor(p, "m", 1);
+    // The attention matters: other keys, other windows.
+    model::ModelParameters other = p;
+    other.parameters.at("policy.memory_key.weight") *= 4.0f;
+    const auto eigen_other = make_eigen_predictor(other, "m", 1);
+
+    std::vector<std::unique_ptr<PredictorState>> torch_states, eigen_states, other_states;
+    const std::vector<int> lengths{info.config.history + 9, query + m + 4, query + m - 1};
+    for (std::size_t i = 0; i < lengths.size(); ++i) {
+      const auto motion = synthetic_motion(info, lengths[i], 40 + static_cast<unsigned>(i));
+      torch_states.push_back(torch_path->new_state());
+      eigen_states.push_back(eigen_path->new_state());
+      other_states.push_back(eigen_other->new_state());
+      for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+        torch_path->observe(*torch_states[i], motion.row(f).transpose());
+        eigen_path->observe(*eigen_states[i], motion.row(f).transpose());
+        eigen_other->observe(*other_states[i], motion.row(f).transpose());
+      }
+    }
+    const Eigen::VectorXf b = Eigen::VectorXf::Constant(info.config.latent, 0.2f);
+    for (std::size_t i = 0; i < lengths.size(); ++i) {
+      SCOPED_TRACE("history of " + std::to_string(lengths[i]) + " frames");
+      for (int horizon : {m, 3 * m}) {
+        const auto want = torch_path->rollout(*torch_states[i], b, horizon);
+        const auto got = eigen_path->rollout(*eigen_states[i], b, horizon);
+        expect_close(got, want, 1e-5);
+        const double moved = (eigen_other->rollout(*other_states[i], b, horizon) - got).cwiseAbs().maxCoeff();
+        if (info.config.memory_slots(std::min(lengths[i], info.config.history)) >= 1) EXPECT_GT(moved, 1e-4);
+        else EXPECT_EQ(moved, 0.0) << "no key: the attended velocity is zero whatever the keys";
+      }
+    }
+    std::vector<const PredictorState*> batch;
+    std::vector<const Eigen::VectorXf*> styles;
+    for (const auto& s : eigen_states) batch.push_back(s.get()), styles.push_back(&b);
+    std::vector<PoseSequence> out;
+    eigen_path->rollout_batch(batch, styles, 3 * m, out);
+    for (std::size_t i = 0; i < out.size(); ++i) expect_close(out[i], torch_path->rollout(*torch_states[i], b, 3 * m), 1e-5);
+
+    // Adaptation: episodes of 30 frames of history have keys; both paths fit the same way.
+    model::AdaptOptions ao = model::AdaptOptions::with_steps(12);
+    ao.history = 30;
+    ao.max_seconds = 0;
+    const auto demo = synthetic_motion(info, 90, 31);
+    const model::Adaptation reference = torch_model->adapt(demo, ao);
+    const AdaptedPredictor adapted = eigen_path->adapt(demo, ao);
+    ASSERT_TRUE(adapted.predictor);
+    EXPECT_EQ(adapted.episodes, reference.episodes);
+    EXPECT_NEAR(adapted.loss_before, reference.loss_before, 1e-5 * reference.loss_before);
+    EXPECT_NEAR(adapted.loss_after, reference.loss_after, 1e-3 * reference.loss_after);
+    EXPECT_LT(adapted.loss_after, 0.9 * adapted.loss_before) << "adaptation did not fit the demonstration";
+    const auto torch_adapted = make_torch_predictor(std::make_shared<const model::MotionModel>(reference.model.clone()), "m");
+    auto ts = torch_adapted->new_state();
+    const auto motion = synthetic_motion(info, info.config.history + 5, 9);
+    auto es = eigen_path->new_state();
+    for (Eigen::Index f = 0; f < motion.rows(); ++f) {
+      torch_adapted->observe(*ts, motion.row(f).transpose());
+      eigen_path->observe(*es, motion.row(f).transpose());
+    }
+    expect_close(adapted.predictor->rollout(*es, adapted.b, 3 * m), torch_adapted->rollout(*ts, reference.b, 3 * m), 1e-3);
+  }
+}
+
 }  // namespace
 }  // namespace stylecast::runtime

@@ -33,5 +33,31 @@ TEST(TrainerConfig, AMappingAsAKeyInsideASectionIsAnInputError) {
   expect_key_error("data:\n  kind: h36m\n  ? {dir: x}\n  : 1\n", 3);
 }
 
+/// load_config's message for `yaml`, or "" when it is accepted.
+std::string config_error(const std::string& yaml) {
+  test::TempDir dir("stylecast-train-config-");
+  const auto path = dir.path() / "config.yaml";
+  std::ofstream(path) << yaml;
+  try {
+    load_config(path);
+    return "";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.source(), path.string());
+    return e.message();
+  }
+}
+
+TEST(TrainerConfig, AHistoryMemoryNeedsOneHistoryLengthAndRoomForAKey) {
+  const std::string data = "data:\n  kind: h36m\n  dir: .\n";
+  EXPECT_EQ(config_error(data + "model:\n  memory_keys: 16\n  memory_query: 10\n"), "");
+  EXPECT_NE(config_error(data + "model:\n  memory_keys: 16\ntrain:\n  history_max: 60\n").find("re-encodes"),
+            std::string::npos);
+  // history 50 (H3.6M's default), window 10: a 40-frame query leaves no key.
+  EXPECT_NE(config_error(data + "model:\n  memory_keys: 16\n  memory_query: 40\n").find("must exceed"),
+            std::string::npos);
+  EXPECT_NE(config_error(data + "model:\n  memory_keys: 16\n  memory_query: 0\n").find("1 to 128"), std::string::npos);
+  EXPECT_NE(config_error(data + "model:\n  memory_keys: -1\n").find(">= 0"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace stylecast::train

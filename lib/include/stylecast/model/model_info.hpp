@@ -40,8 +40,20 @@ struct ModelConfig {
   /// range of lengths advances one GRU step per observed frame and runs on.
   int history_max = 0;
 
+  /// History memory ("History Repeats Itself", Mao 2020; issue 15): at each step of a window the
+  /// decoder also reads the velocities that followed those sub-sequences of the observed
+  /// history that are most like its last `memory_query` frames (softmax attention; learned
+  /// query and key maps of `memory_keys` outputs over the sub-sequences' velocity features).
+  /// 0: no memory. Only for models that re-encode their last `history` frames.
+  int memory_keys = 0;
+  int memory_query = 10;  ///< M: frames of a query and of a key
+
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }
+  bool has_memory() const { return memory_keys > 0; }
+  /// Keys of a history of T frames: sub-sequences starting at frames 1 .. T - M - m (frame 0
+  /// has no velocity), each followed by the m frames its value holds. <= 0: no key.
+  int memory_slots(int T) const { return T - memory_query - window; }
 };
 
 /// Which pose dimensions are modelled and how they are scaled.

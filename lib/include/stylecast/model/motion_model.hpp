@@ -132,6 +132,10 @@ class MotionModel {
   long parameter_count() const;
   /// Every named parameter, copied (parameters.hpp's layout): what weights.bin holds.
   ParameterMap parameters() const;
+  /// The model of `model.info` with `model.parameters` (the inverse of parameters(): what the
+  /// Eigen network reads, back in libtorch).
+  /// @throws std::invalid_argument naming a parameter that is missing or of another shape.
+  static MotionModel from_parameters(const ModelParameters& model);
 
   struct Impl;  // lib/src/model/internal/model_impl.hpp (torch), used by the trainer
   Impl& impl();

@@ -54,10 +54,17 @@ void set_inference_threads(int threads) { torch::set_num_threads(std::max(1, thr
 // ---------------------------------------------------------------------------------------
 // Networks
 
-PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent) {
+PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent, int keys, int query_frames) {
   encoder = register_module("encoder", torch::nn::GRU(torch::nn::GRUOptions(2 * dims, hidden)));
-  decoder = register_module("decoder", torch::nn::GRUCell(torch::nn::GRUCellOptions(2 * dims + latent, hidden)));
+  const int memory_in = keys > 0 ? dims : 0;
+  decoder = register_module("decoder",
+                            torch::nn::GRUCell(torch::nn::GRUCellOptions(2 * dims + latent + memory_in, hidden)));
   head = register_module("head", torch::nn::Linear(hidden, dims));
+  if (keys > 0) {
+    const int in = query_frames * dims;
+    memory_query = register_module("memory_query", torch::nn::Linear(torch::nn::LinearOptions(in, keys).bias(false)));
+    memory_key = register_module("memory_key", torch::nn::Linear(torch::nn::LinearOptions(in, keys).bias(false)));
+  }
   torch::NoGradGuard no_grad;
   head->weight.zero_();
   head->bias.zero_();
@@ -93,7 +100,7 @@ MotionModel::Impl::Impl(ModelInfo info_in, std::uint64_t seed) : info(std::move(
   static std::mutex init_mutex;
   std::lock_guard<std::mutex> lock(init_mutex);
   torch::manual_seed(seed);
-  policy = PolicyNet(dims, info.config.hidden, info.config.latent);
+  policy = PolicyNet(dims, info.config.hidden, info.config.latent, info.config.memory_keys, info.config.memory_query);
   behavior = BehaviorEncoder(dims, info.config.behavior_hidden, info.config.latent);
 }
 
@@ -154,18 +161,54 @@ torch::Tensor MotionModel::Impl::encode_state(const torch::Tensor& history) cons
   return std::get<1>(policy->encoder->forward(features(history), h0));
 }
 
+MotionModel::Impl::Memory MotionModel::Impl::memory_of(const torch::Tensor& history) const {
+  using torch::indexing::Slice;
+  const auto& c = info.config;
+  const long T = history.size(1), B = history.size(0), M = c.memory_query, m = c.window;
+  const long K = c.memory_slots(static_cast<int>(T));
+  if (!c.has_memory() || K < 1) return {};
+  // Velocity features of every frame (B, T, D), frame 0's (no velocity) never read.
+  const torch::Tensor v = features(history).narrow(2, dims, dims).transpose(0, 1);
+  // Sub-sequences as (B, n, M, D) flattened frame-major (frame j, dim d at j D + d), the
+  // layout the Eigen network reads its ring in.
+  auto frames_of = [&](long start, long count, long length) {
+    return v.narrow(1, start, count + length - 1).unfold(1, length, 1).permute({0, 1, 3, 2}).reshape({B, count, length * dims});
+  };
+  Memory out;
+  out.keys = policy->memory_key->forward(frames_of(1, K, M));  // (B, K, keys)
+  out.values = frames_of(1 + M, K, m);                        // (B, K, m D)
+  out.tail = v.narrow(1, T - M, M).reshape({B, M * dims});
+  return out;
+}
+
+torch::Tensor MotionModel::Impl::attend(const Memory& memory, const torch::Tensor& tail) const {
+  const long B = tail.size(0), m = info.config.window;
+  const torch::Tensor q = policy->memory_query->forward(tail);  // (B, keys)
+  const torch::Tensor scores = torch::bmm(memory.keys, q.unsqueeze(2)).squeeze(2) /
+                               std::sqrt(static_cast<double>(info.config.memory_keys));  // (B, K)
+  const torch::Tensor weights = torch::softmax(scores, 1);
+  return torch::bmm(weights.unsqueeze(1), memory.values).squeeze(1).view({B, m, dims});
+}
+
 torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity,
-                                         const torch::Tensor& b, int frames) const {
+                                         const torch::Tensor& b, int frames, const Memory& memory) const {
   const int m = info.config.window;
+  const bool memory_in = info.config.has_memory();
+  const bool attending = memory.keys.defined();
+  torch::Tensor tail = attending ? memory.tail.detach() : torch::Tensor();
   std::vector<torch::Tensor> out;
   for (int done = 0; done < frames; done += m) {
     torch::Tensor hd = h.squeeze(0);
     torch::Tensor window_start = pose;
+    torch::Tensor attended;  // (B, m, D)
+    if (attending) attended = attend(memory, tail);
+    else if (memory_in) attended = torch::zeros({pose.size(0), m, dims});
     std::vector<torch::Tensor> window;
     for (int k = 0; k < m; ++k) {
       torch::Tensor p = (pose - mean) / std;
       if (local()) p = p * pose_mask;
-      torch::Tensor x = torch::cat({p, velocity / velocity_std, b}, 1);
+      torch::Tensor x = memory_in ? torch::cat({p, velocity / velocity_std, b, attended.select(1, k)}, 1)
+                                  : torch::cat({p, velocity / velocity_std, b}, 1);
       hd = policy->decoder->forward(x, hd);
       velocity = policy->head->forward(hd) * velocity_std;
       // Local motion: the velocity is in the current pose's heading frame.
@@ -174,7 +217,15 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
     }
     torch::Tensor w = torch::stack(window, 1);  // (B, m, D)
     out.push_back(w);
-    if (done + m < frames) h = std::get<1>(policy->encoder->forward(features(w, window_start), h));
+    if (done + m < frames) {
+      const torch::Tensor fed = features(w, window_start);  // (m, B, 2D)
+      h = std::get<1>(policy->encoder->forward(fed, h));
+      if (attending) {  // the next query: the last M frames' velocities, generated ones included
+        const long B = tail.size(0), M = info.config.memory_query;
+        const torch::Tensor generated = fed.narrow(2, dims, dims).transpose(0, 1).reshape({B, m * dims}).detach();
+        tail = torch::cat({tail, generated}, 1).narrow(1, static_cast<long>(m) * dims, M * dims);
+      }
+    }
   }
   return torch::cat(out, 1).narrow(1, 0, frames);
 }
@@ -182,7 +233,8 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
 torch::Tensor MotionModel::Impl::rollout_from(const torch::Tensor& history, const torch::Tensor& b,
                                               int frames) const {
   const long T = history.size(1);
-  return rollout(encode_state(history), history.select(1, T - 1), last_velocity(history), b, frames);
+  return rollout(encode_state(history), history.select(1, T - 1), last_velocity(history), b, frames,
+                 memory_of(history));
 }
 
 torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {

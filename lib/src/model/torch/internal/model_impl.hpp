@@ -16,11 +16,14 @@ namespace stylecast::model {
 
 /// pi_theta: GRU encoder over the state, GRUCell decoder over one window, linear head that
 /// emits normalised velocities (zero-initialised: an untrained policy is zero-velocity).
+/// With a history memory (ModelConfig::memory_keys) also the query and key maps (no bias), and
+/// the decoder reads [pose ; velocity ; b ; attended velocity].
 struct PolicyNetImpl : torch::nn::Module {
-  PolicyNetImpl(int dims, int hidden, int latent);
+  PolicyNetImpl(int dims, int hidden, int latent, int memory_keys, int memory_query);
   torch::nn::GRU encoder{nullptr};
   torch::nn::GRUCell decoder{nullptr};
   torch::nn::Linear head{nullptr};
+  torch::nn::Linear memory_query{nullptr}, memory_key{nullptr};
 };
 TORCH_MODULE(PolicyNet);
 
@@ -65,11 +68,23 @@ struct MotionModel::Impl {
   std::pair<torch::Tensor, torch::Tensor> encode_behavior(const torch::Tensor& demo) const;
   /// (B, T, D) history -> encoder state (1, B, H).
   torch::Tensor encode_state(const torch::Tensor& history) const;
+  /// A history memory over a history (B, T, D) raw: the keys of its sub-sequences (B, K, keys),
+  /// the normalised velocities that followed each (B, K, m D), and the last M frames'
+  /// velocity features, the first window's query input (B, M D). Undefined tensors when the
+  /// model has no memory or the history no key (ModelConfig::memory_slots): the decoder then
+  /// reads zeros for the attended velocity.
+  struct Memory {
+    torch::Tensor keys, values, tail;
+  };
+  Memory memory_of(const torch::Tensor& history) const;
+  /// The attended velocities of one window (B, m, D) for the query input `tail` (B, M D).
+  torch::Tensor attend(const Memory& memory, const torch::Tensor& tail) const;
   /// Window after window from encoder state h, last pose and last velocity (B, D), b (B, Z):
-  /// (B, frames, D) raw poses. Each window's frames are fed back into the encoder. With local
+  /// (B, frames, D) raw poses. Each window's frames are fed back into the encoder (and, with a
+  /// memory, their velocities into the next window's query, without gradient). With local
   /// motion the velocity is local (as features() computes it) and integrated in the world.
   torch::Tensor rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity, const torch::Tensor& b,
-                        int frames) const;
+                        int frames, const Memory& memory = {}) const;
   /// rollout() from a history (B, T, D): last velocity = last frame - the one before.
   torch::Tensor rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames) const;
 
