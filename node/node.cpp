@@ -355,6 +355,9 @@ void Node::run(const std::atomic<bool>& stop) {
       }
     }
     n.publish_due_windows();
+    // The style clips taken at the frames just served, encoded now that their windows are out
+    // (SubjectTracker: each applies from the next window): a refresh never delays a window.
+    n.tracker.encode_deferred_styles();
     now = Clock::now();
     if (now >= next_status) {
       for (const auto& subject : n.tracker.expire(now)) n.pub.forget(transport::prediction_topic(subject));

@@ -528,19 +528,35 @@ void SubjectTracker::take_history_style_clip(SubjectState& s) {
   for (std::size_t i = 0; i < n; ++i)
     s.style_clip.row(static_cast<Eigen::Index>(i)) = s.recent[s.recent.size() - n + i].transpose();
   s.style_clip_due = true;
+  s.style_clip_frame = *s.last_frame_index;
   s.style_epoch = epoch;
 }
 
-void SubjectTracker::refresh_history_style(SubjectState& s) {
+void SubjectTracker::refresh_history_style(SubjectState& s, bool defer) {
   if (s.style.source != StyleSource::kHistory) return;
   if (!s.style_clip_due && s.style.b.size() == 0) take_history_style_clip(s);  // none since a reset or a clear
   if (!s.style_clip_due) {
     if (s.style.b.size() == 0) s.style.b = Eigen::VectorXf::Zero(predictor_.latent());  // < 2 frames yet
     return;
   }
+  // The window of the clip's own frame keeps the b before (the rule that lets the node encode
+  // after publishing); a later window, or the first, needs the new one now.
+  if (defer && s.style.b.size() != 0 && s.last_frame_index && *s.last_frame_index == s.style_clip_frame) return;
   s.style_clip_due = false;
   s.style.b = predictor_.encode_behavior(s.style_clip);
   s.frames_since_style_encode = 0;
+}
+
+void SubjectTracker::encode_deferred_styles() {
+  for (auto& [id, s] : subjects_) {
+    if (!s.style_clip_due || s.style.source != StyleSource::kHistory || s.style.b.size() == 0) continue;
+    try {
+      refresh_history_style(s, /*defer=*/false);
+    } catch (const std::exception& e) {
+      reject(s, RejectReason::kInconsistent, "style from history: " + std::string(e.what()));
+      s.style_clip_due = false;  // the b before stays
+    }
+  }
 }
 
 std::vector<std::string> SubjectTracker::due_subjects() const {
@@ -590,7 +606,7 @@ std::vector<ComputedWindow> SubjectTracker::compute_due() {
   for (auto& [id, s] : subjects_) {
     if (s.windows_due <= 0 || !s.policy || s.policy->frames_observed() == 0) continue;
     try {
-      refresh_history_style(s);
+      refresh_history_style(s, /*defer=*/true);
     } catch (const std::exception& e) {
       reject(s, RejectReason::kInconsistent, "style from history: " + std::string(e.what()));
       s.style.b = Eigen::VectorXf::Zero(predictor_.latent());

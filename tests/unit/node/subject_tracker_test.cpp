@@ -186,6 +186,46 @@ TEST_F(TrackerTest, TheHistoryStyleDependsOnTheFramesNotOnWhenTheWindowsAreCompu
   EXPECT_EQ(compared, 13);
 }
 
+TEST_F(TrackerTest, AHistoryStyleRefreshWaitsUntilItsFramesWindowIsOutAndAppliesFromTheNext) {
+  // The node encodes a refreshed clip after publishing (encode_deferred_styles): the window of
+  // the clip's own frame keeps the b before, and the next window has the new b whether or not
+  // the deferred encoding ran (a tracker that never runs it encodes at that next window).
+  TrackerOptions o = options();
+  o.stride = 1;
+  o.history_style_refresh = 5;
+  FakePredictor other;
+  WireTracker node(predictor, o), plain(other, o);
+  node.on_skeleton(skeleton_msg("S1"), t0);
+  plain.on_skeleton(skeleton_msg("S1"), t0);
+  int deferred = 0, compared = 0;
+  for (std::uint64_t f = 1; f <= 30; ++f) {
+    feed(node, "S1", f, f);
+    feed(plain, "S1", f, f);
+    const bool taken = node.find("S1")->style_clip_due && node.find("S1")->style.b.size() != 0;
+    const Eigen::VectorXf before = node.find("S1")->style.b;
+    const int encodes = predictor.encodes;
+    const auto w = node.compute_due();
+    const auto p = plain.compute_due();
+    ASSERT_EQ(w.size(), 1u);
+    ASSERT_EQ(p.size(), 1u);
+    EXPECT_DOUBLE_EQ(w[0].window.frames().root_positions(0), p[0].window.frames().root_positions(0)) << "frame " << f;
+    ++compared;
+    if (!taken) continue;
+    EXPECT_EQ(predictor.encodes, encodes) << "frame " << f << ": the window waited for an encoding";
+    EXPECT_EQ(node.find("S1")->style.b, before);
+    node.encode_deferred_styles();
+    EXPECT_EQ(predictor.encodes, encodes + 1) << "frame " << f;
+    EXPECT_FALSE(node.find("S1")->style_clip_due);
+    ++deferred;
+  }
+  EXPECT_EQ(compared, 30);
+  EXPECT_GE(deferred, 4);  // a refresh every 5 frames, the first b encoded at once
+  // Nothing left to encode: a second call encodes nothing.
+  const int encodes = predictor.encodes;
+  node.encode_deferred_styles();
+  EXPECT_EQ(predictor.encodes, encodes);
+}
+
 // A stream at `fps` whose root walks at 1 unit/s: frame f at x = f / fps. The model (the fake
 // predictor) runs at 30 fps.
 struct ResampledStream {

@@ -32,9 +32,11 @@
 //  - HISTORY style: b is encoded from the subject's own last demo_length frames, refreshed
 //    when (frame_index + phase) crosses a multiple of history_style_refresh, phase a hash of
 //    the subject id: deterministic (two nodes on one stream agree) and staggered across
-//    subjects (no burst of encodings on one frame). The clip is taken as that frame arrives
-//    and encoded when the next window is computed, so a node that falls behind encodes the
-//    same frames. Encoded at once when a window is due without one.
+//    subjects (no burst of encodings on one frame). The clip is taken as that frame arrives;
+//    its b applies from the windows after that frame's own (which keeps the b before), so
+//    the encoding need not delay a window: encode_deferred_styles() does it once the window
+//    is out, or the next window does, and a node that falls behind encodes the same frames.
+//    Encoded at once when a window is due without any b.
 //  - Spread (TrackerOptions::spread): every window is rolled out again under the calibration's
 //    K styles (in the same batch), each sample brought onto the subject's skeleton and rate as
 //    the window is, and sigma per joint and frame computed from their positions.
@@ -161,6 +163,7 @@ struct SubjectState {
   std::int64_t style_epoch = -1;  ///< refresh period of the last HISTORY clip taken
   kinematics::PoseSequence style_clip;  ///< that clip, on the model's skeleton
   bool style_clip_due = false;    ///< taken and not yet encoded
+  std::uint64_t style_clip_frame = 0;  ///< the frame index it was taken at
   std::uint64_t style_phase = 0;
   // Windows
   int frames_since_window = 0;
@@ -237,6 +240,10 @@ class SubjectTracker {
   /// Computes the due windows of all subjects (batched through Predictor::rollout_batch).
   /// A subject whose computation throws is counted and skipped; the others are served.
   std::vector<ComputedWindow> compute_due();
+  /// Encodes the HISTORY clips taken at the frames whose windows went out with the b before
+  /// (the node calls it after publishing, off the receive-to-publish path). Skipping it changes
+  /// no window: the next window encodes what is left.
+  void encode_deferred_styles();
   /// Records that a window was published (latency since the frame's receipt).
   void record_published(const std::string& subject, std::chrono::nanoseconds latency, Clock::time_point now);
 
@@ -295,7 +302,9 @@ class SubjectTracker {
   /// frames after its newest that the rollout's span covers.
   kinematics::PoseSequence at_stream_rate(const SubjectState& s, const kinematics::PoseSequence& rollout) const;
   void apply_style(SubjectState& s, const StyleInput& input);
-  void refresh_history_style(SubjectState& s);
+  /// `defer`: keep the b before when the clip was taken at the subject's last frame (whose
+  /// window is being computed) and there is one.
+  void refresh_history_style(SubjectState& s, bool defer);
   void take_history_style_clip(SubjectState& s);
   /// Switches the subjects whose adaptation finished (compute_due, at a window boundary).
   void apply_adaptations();
