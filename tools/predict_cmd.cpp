@@ -142,6 +142,7 @@ void run_predict(const PredictOptions& opt) {
   // `stylecast eval style` and the node do (MotionModel::adapt).
   std::optional<Eigen::VectorXf> b;
   std::optional<model::Adaptation> adapted;
+  kinematics::PoseSequence demo_rows;  // what a demonstration memory reads (ModelConfig::memory_from_demo)
   if (!opt.demo.empty()) {
     const data::MotionFile demo_file = read_clip(parse_clip(opt.demo), model, opt.rig, "demo");
     const auto demo_retarget = retargeting_for(demo_file.clip.skeleton, model.info().skeleton, opt.rig, opt.demo);
@@ -159,6 +160,7 @@ void run_predict(const PredictOptions& opt) {
     } else {
       b = model.encode_behavior(demo);
     }
+    demo_rows = demo;
   }
   const model::MotionModel& generator = adapted ? adapted->model : model;
 
@@ -186,7 +188,7 @@ void run_predict(const PredictOptions& opt) {
     const int model_frames =
         resampled ? static_cast<int>(std::ceil((at_rate.offset_s + opt.frames * ft) / mft - 1e-6)) : opt.frames;
     kinematics::PoseSequence result =
-        b ? generator.rollout(history, *b, model_frames) : model.predict(history, model_frames);
+        b ? generator.rollout_with_demo(history, *b, model_frames, &demo_rows) : model.predict(history, model_frames);
     if (resampled)
       result = kinematics::continue_at_rate(history.bottomRows(1).transpose(), result, mft, at_rate.offset_s, ft, opt.frames);
     if (retarget) result = retarget->back.apply_poses(result);

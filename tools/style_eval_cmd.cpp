@@ -592,7 +592,7 @@ void run_style_eval(const StyleEvalOptions& opt) {
       const auto a = m.adapt(t.demo, ao);
       g.adapt_seconds += a.seconds;
       ++g.adapted;
-      return a.model.rollout(t.initial, a.b, opt.frames);
+      return a.model.rollout_with_demo(t.initial, a.b, opt.frames, &t.demo);
     };
   };
   // "Copy the demonstration, ignore the context": the judge's and the classifier's easy case.

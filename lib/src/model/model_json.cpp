@@ -75,11 +75,14 @@ void validate_info(const ModelInfo& info) {
   if (!(info.frame_time_s > 0)) throw std::invalid_argument("model: frame time must be positive");
   if (c.memory_keys < 0 || c.memory_query < 1)
     throw std::invalid_argument("model: memory_keys must be >= 0 and memory_query >= 1");
-  if (c.has_memory() && c.encoder_runs_on())
+  if (c.has_memory() && !c.memory_from_demo && c.encoder_runs_on())
     throw std::invalid_argument("model: a history memory needs a model that re-encodes its last `history` frames "
                                 "(history_max = history)");
-  if (c.has_memory() && c.memory_slots(c.history) < 1)
+  if (c.has_memory() && !c.memory_from_demo && c.memory_slots(c.history) < 1)
     throw std::invalid_argument("model: a history memory needs history > memory_query + window");
+  if (c.has_memory() && c.memory_from_demo && (c.memory_slots(c.demo_min) < 1 || c.history <= c.memory_query))
+    throw std::invalid_argument("model: a demonstration memory needs demo_min > memory_query + window and "
+                                "history > memory_query");
   if (c.local_motion != c.canonicalise)
     throw std::invalid_argument(c.canonicalise ? "model: canonicalise without local_motion is the first locomotion models' "
                                                  "representation (re-encoding every window), no longer read: retrain"
@@ -107,7 +110,8 @@ json config_json(const ModelConfig& c) {
           {"demo_length", c.demo_length}, {"demo_min", c.demo_min},
           {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
           {"local_motion", c.local_motion}, {"history_max", c.history_max},
-          {"memory_keys", c.memory_keys}, {"memory_query", c.memory_query}};
+          {"memory_keys", c.memory_keys}, {"memory_query", c.memory_query},
+          {"memory_source", c.memory_from_demo ? "demo" : "history"}};
 }
 
 ModelConfig json_config(const json& j) {
@@ -128,6 +132,12 @@ ModelConfig json_config(const json& j) {
   if (j.contains("history_max")) c.history_max = json_int(j.at("history_max"), "history_max", 0, kMaxFrames);
   if (j.contains("memory_keys")) c.memory_keys = json_int(j.at("memory_keys"), "memory_keys", 0, kMaxUnits);
   if (j.contains("memory_query")) c.memory_query = json_int(j.at("memory_query"), "memory_query", 1, kMaxMemoryQuery);
+  if (j.contains("memory_source")) {
+    const std::string source = j.at("memory_source").get<std::string>();
+    if (source != "history" && source != "demo")
+      throw std::invalid_argument("model: memory_source must be history or demo, not '" + source + "'");
+    c.memory_from_demo = source == "demo";
+  }
   return c;
 }
 

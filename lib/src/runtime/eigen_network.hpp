@@ -118,6 +118,9 @@ struct EigenNetwork {
     vstd_ = n.velocity_std;
     mask_ = VecF::Ones(D_);
     const auto& c = info_.config;
+    if (c.has_memory() && c.memory_from_demo)
+      throw std::invalid_argument("eigen policy: a model whose memory is the demonstration (model.memory_source: demo) "
+                                  "runs in libtorch only so far, not in the node");
     if (c.has_memory()) {
       memory_query_w_ = param(p, "policy.memory_query.weight");
       memory_key_w_ = param(p, "policy.memory_key.weight");

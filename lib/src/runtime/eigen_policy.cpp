@@ -278,7 +278,6 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
     }
     flush_pending(ws.batch, ws);
     // Per subject: the last frame relative to itself (the rollout's frame) and its velocity.
-    ws.dh.resize(H, B);
     ws.x.resize(2 * D_, B);
     ws.styles_in.resize(Z, B);
     ws.pose.resize(D_, B);

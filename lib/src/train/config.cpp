@@ -84,7 +84,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.section(root, "data", {"kind", "dir", "subjects", "actions", "leak_free", "val_subjects", "val_fraction",
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
-                            "demo_min", "canonicalise", "drop_global", "local_motion", "memory_keys", "memory_query"});
+                            "demo_min", "canonicalise", "drop_global", "local_motion", "memory_keys", "memory_query", "memory_source"});
   r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "augment_time_warp", "augment_amplitude", "augment_posture_rad", "augment_mirror", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
@@ -130,6 +130,11 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "model", "local_motion", m.local_motion);
   r.get(root, "model", "memory_keys", m.memory_keys);
   r.get(root, "model", "memory_query", m.memory_query);
+  std::string memory_source = "history";
+  r.get(root, "model", "memory_source", memory_source);
+  if (memory_source != "history" && memory_source != "demo")
+    throw InputError(src, "model.memory_source must be history or demo, got '" + memory_source + "'");
+  m.memory_from_demo = memory_source == "demo";
   if (m.memory_keys < 0) throw InputError(src, "model.memory_keys must be >= 0 (0: no history memory)");
   if (m.memory_query < 1 || m.memory_query > 128) throw InputError(src, "model.memory_query must be 1 to 128 frames");
   if (m.local_motion != m.canonicalise)
@@ -158,11 +163,14 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.get(root, "train", "history_max", t.history_max);
   if (t.history_max != 0 && t.history_max < m.history)
     throw InputError(src, "train.history_max must be 0 (model.history) or >= model.history");
-  if (m.has_memory() && t.history_max > m.history)
+  if (m.has_memory() && !m.memory_from_demo && t.history_max > m.history)
     throw InputError(src, "model.memory_keys: a history memory needs a model that re-encodes its last model.history "
                           "frames (train.history_max 0 or = model.history)");
-  if (m.has_memory() && m.memory_slots(m.history) < 1)
+  if (m.has_memory() && !m.memory_from_demo && m.memory_slots(m.history) < 1)
     throw InputError(src, "model.memory_keys: model.history must exceed model.memory_query + model.window");
+  if (m.has_memory() && m.memory_from_demo && (m.memory_slots(m.demo_min) < 1 || m.history <= m.memory_query))
+    throw InputError(src, "model.memory_source demo: model.demo_min must exceed model.memory_query + model.window, "
+                          "and model.history must exceed model.memory_query");
   if (t.info_loss != "l2" && t.info_loss != "contrastive")
     throw InputError(src, "train.info_loss must be l2 or contrastive, got '" + t.info_loss + "'");
   r.get(root, "train", "beta_kl", t.beta_kl);

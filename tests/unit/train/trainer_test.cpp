@@ -139,33 +139,48 @@ TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
   expect_train_key_refused(plain, "augment_mirror: 1.5", "augment_mirror is a probability");
 }
 
-TEST(Trainer, AHistoryMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
-  const fs::path dir = fresh_dir("memory");
-  auto cfg = tiny_config(dir, 40, 0.0);
-  cfg.model.memory_keys = 8;
-  cfg.model.memory_query = 3;  // history 10, window 4: keys at frames 1, 2 and 3
+TEST(Trainer, AMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
   const auto data = synthetic_data();
-  train(cfg, data, dir / "model");
-  const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
-  ASSERT_GE(bc.size(), 4u);
-  EXPECT_LT(bc.back(), bc.front());
-  const auto m = MotionModel::load(dir / "model");
-  EXPECT_EQ(m.info().config.memory_keys, 8);
-  EXPECT_EQ(m.info().config.memory_query, 3);
-  const auto p = model::load_model_parameters(dir / "model");  // weights.bin, as the node reads it
-  const long D = static_cast<long>(m.info().normalisation.dims.size());
-  for (const char* name : {"policy.memory_query.weight", "policy.memory_key.weight"}) {
-    ASSERT_EQ(p.parameters.count(name), 1u) << name;
-    EXPECT_EQ(p.parameters.at(name).rows(), 8) << name;
-    EXPECT_EQ(p.parameters.at(name).cols(), 3 * D) << name;
-    EXPECT_GT(p.parameters.at(name).cwiseAbs().maxCoeff(), 0.0f) << name;
+  for (const bool from_demo : {false, true}) {
+    SCOPED_TRACE(from_demo ? "demonstration memory" : "history memory");
+    const fs::path dir = fresh_dir(from_demo ? "memory-demo" : "memory-history");
+    auto cfg = tiny_config(dir, 40, 0.0);
+    cfg.model.memory_keys = 8;
+    // history 10, window 4: keys at frames 1, 2 and 3 of the history; demonstrations of 6-12
+    // frames: 1-7 keys.
+    cfg.model.memory_query = from_demo ? 1 : 3;
+    cfg.model.memory_from_demo = from_demo;
+    train(cfg, data, dir / "model");
+    const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
+    ASSERT_GE(bc.size(), 4u);
+    EXPECT_LT(bc.back(), bc.front());
+    const auto m = MotionModel::load(dir / "model");
+    EXPECT_EQ(m.info().config.memory_keys, 8);
+    EXPECT_EQ(m.info().config.memory_query, cfg.model.memory_query);
+    EXPECT_EQ(m.info().config.memory_from_demo, from_demo);
+    const auto p = model::load_model_parameters(dir / "model");  // weights.bin, as the node reads it
+    const long D = static_cast<long>(m.info().normalisation.dims.size());
+    for (const char* name : {"policy.memory_query.weight", "policy.memory_key.weight"}) {
+      ASSERT_EQ(p.parameters.count(name), 1u) << name;
+      EXPECT_EQ(p.parameters.at(name).rows(), 8) << name;
+      EXPECT_EQ(p.parameters.at(name).cols(), cfg.model.memory_query * D) << name;
+      EXPECT_GT(p.parameters.at(name).cwiseAbs().maxCoeff(), 0.0f) << name;
+    }
+    const PoseSequence history = data.validation[0].poses.topRows(10);
+    const PoseSequence demo = data.validation[1].poses.topRows(12);
+    const Eigen::VectorXf b = m.encode_behavior(demo);
+    EXPECT_TRUE(m.predict(history, 8).allFinite());
+    // generate() reads the demonstration's memory: another result than b alone over the
+    // history's memory, for a demonstration memory only.
+    const double apart = (m.generate(history, demo, 8) - m.rollout(history, b, 8)).cwiseAbs().maxCoeff();
+    if (from_demo) EXPECT_GT(apart, 1e-6);
+    else EXPECT_EQ(apart, 0.0);
   }
-  EXPECT_TRUE(m.predict(data.validation[0].poses.topRows(10), 8).allFinite());
 }
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "bandai-locomotion-unseen-memory.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }

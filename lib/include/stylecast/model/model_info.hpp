@@ -44,9 +44,15 @@ struct ModelConfig {
   /// decoder also reads the velocities that followed those sub-sequences of the observed
   /// history that are most like its last `memory_query` frames (softmax attention; learned
   /// query and key maps of `memory_keys` outputs over the sub-sequences' velocity features).
-  /// 0: no memory. Only for models that re-encode their last `history` frames.
+  /// 0: no memory. A history memory only for models that re-encode their last `history`
+  /// frames.
   int memory_keys = 0;
   int memory_query = 10;  ///< M: frames of a query and of a key
+  /// Where the keys come from (issue 14's "demonstration as memory"): false, the observed
+  /// history; true, the demonstration b is inferred from (the history itself when predicting).
+  /// The query is the context's last M frames either way. A demonstration memory runs in
+  /// libtorch only so far (training, eval, predict), not in the node's Eigen network.
+  bool memory_from_demo = false;
 
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }

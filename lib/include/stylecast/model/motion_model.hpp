@@ -137,6 +137,11 @@ class MotionModel {
   /// @throws std::invalid_argument naming a parameter that is missing or of another shape.
   static MotionModel from_parameters(const ModelParameters& model);
 
+  /// rollout(history, b, frames) with the demonstration a demonstration memory reads
+  /// (ModelConfig::memory_from_demo; null or another model: the history's).
+  PoseSequence rollout_with_demo(const PoseSequence& history, const Eigen::VectorXf& b, int frames,
+                                 const PoseSequence* demo) const;
+
   struct Impl;  // lib/src/model/internal/model_impl.hpp (torch), used by the trainer
   Impl& impl();
   const Impl& impl() const;

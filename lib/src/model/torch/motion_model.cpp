@@ -161,14 +161,14 @@ torch::Tensor MotionModel::Impl::encode_state(const torch::Tensor& history) cons
   return std::get<1>(policy->encoder->forward(features(history), h0));
 }
 
-MotionModel::Impl::Memory MotionModel::Impl::memory_of(const torch::Tensor& history) const {
-  using torch::indexing::Slice;
+MotionModel::Impl::Memory MotionModel::Impl::memory_of(const torch::Tensor& source, const torch::Tensor& history) const {
   const auto& c = info.config;
-  const long T = history.size(1), B = history.size(0), M = c.memory_query, m = c.window;
+  const long T = source.size(1), B = source.size(0), M = c.memory_query, m = c.window;
   const long K = c.memory_slots(static_cast<int>(T));
-  if (!c.has_memory() || K < 1) return {};
+  if (!c.has_memory() || K < 1 || history.size(1) < M) return {};
   // Velocity features of every frame (B, T, D), frame 0's (no velocity) never read.
-  const torch::Tensor v = features(history).narrow(2, dims, dims).transpose(0, 1);
+  auto velocities = [&](const torch::Tensor& poses) { return features(poses).narrow(2, dims, dims).transpose(0, 1); };
+  const torch::Tensor v = velocities(source);
   // Sub-sequences as (B, n, M, D) flattened frame-major (frame j, dim d at j D + d), the
   // layout the Eigen network reads its ring in.
   auto frames_of = [&](long start, long count, long length) {
@@ -177,7 +177,12 @@ MotionModel::Impl::Memory MotionModel::Impl::memory_of(const torch::Tensor& hist
   Memory out;
   out.keys = policy->memory_key->forward(frames_of(1, K, M));  // (B, K, keys)
   out.values = frames_of(1 + M, K, m);                        // (B, K, m D)
-  out.tail = v.narrow(1, T - M, M).reshape({B, M * dims});
+  const long Th = history.size(1);
+  out.tail = velocities(history).narrow(1, Th - M, M).reshape({history.size(0), M * dims});
+  if (out.keys.size(0) != out.tail.size(0)) {  // one demonstration for a batch of histories
+    out.keys = out.keys.expand({out.tail.size(0), K, c.memory_keys});
+    out.values = out.values.expand({out.tail.size(0), K, m * dims});
+  }
   return out;
 }
 
@@ -230,11 +235,11 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
   return torch::cat(out, 1).narrow(1, 0, frames);
 }
 
-torch::Tensor MotionModel::Impl::rollout_from(const torch::Tensor& history, const torch::Tensor& b,
-                                              int frames) const {
+torch::Tensor MotionModel::Impl::rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames,
+                                              const torch::Tensor& demo) const {
   const long T = history.size(1);
   return rollout(encode_state(history), history.select(1, T - 1), last_velocity(history), b, frames,
-                 memory_of(history));
+                 memory_for(history, demo));
 }
 
 torch::Tensor MotionModel::Impl::modelled(const PoseSequence& poses) const {
@@ -326,6 +331,11 @@ Eigen::VectorXf MotionModel::encode_behavior(const PoseSequence& demo) const {
 }
 
 PoseSequence MotionModel::rollout(const PoseSequence& history_in, const Eigen::VectorXf& b, int frames) const {
+  return rollout_with_demo(history_in, b, frames, nullptr);
+}
+
+PoseSequence MotionModel::rollout_with_demo(const PoseSequence& history_in, const Eigen::VectorXf& b, int frames,
+                                            const PoseSequence* demo) const {
   const auto& info = impl_->info;
   check_poses(info, history_in, "rollout", 1);
   if (b.size() != info.config.latent)
@@ -341,7 +351,8 @@ PoseSequence MotionModel::rollout(const PoseSequence& history_in, const Eigen::V
   {
     torch::NoGradGuard no_grad;
     const torch::Tensor x = impl_->modelled(history);
-    torch::Tensor gen = impl_->rollout_from(x.unsqueeze(0), to_tensor(b).unsqueeze(0), frames).squeeze(0);
+    const torch::Tensor demo_rows = demo && info.config.memory_from_demo ? impl_->demo_tensor(*demo) : torch::Tensor();
+    torch::Tensor gen = impl_->rollout_from(x.unsqueeze(0), to_tensor(b).unsqueeze(0), frames, demo_rows).squeeze(0);
     write_displacements(gen, x[T - 1], info.normalisation.dims, out);
   }
   return impl_->world_rows(out, frame);
@@ -354,7 +365,7 @@ PoseSequence MotionModel::predict(const PoseSequence& history, int frames) const
 }
 
 PoseSequence MotionModel::generate(const PoseSequence& initial, const PoseSequence& demo, int frames) const {
-  return rollout(initial, encode_behavior(demo), frames);
+  return rollout_with_demo(initial, encode_behavior(demo), frames, &demo);
 }
 
 PolicyState MotionModel::new_state() const {

@@ -68,15 +68,20 @@ struct MotionModel::Impl {
   std::pair<torch::Tensor, torch::Tensor> encode_behavior(const torch::Tensor& demo) const;
   /// (B, T, D) history -> encoder state (1, B, H).
   torch::Tensor encode_state(const torch::Tensor& history) const;
-  /// A history memory over a history (B, T, D) raw: the keys of its sub-sequences (B, K, keys),
-  /// the normalised velocities that followed each (B, K, m D), and the last M frames'
-  /// velocity features, the first window's query input (B, M D). Undefined tensors when the
-  /// model has no memory or the history no key (ModelConfig::memory_slots): the decoder then
-  /// reads zeros for the attended velocity.
+  /// A memory over `source` (B, T, D) raw (the history, or the demonstration with
+  /// ModelConfig::memory_from_demo): the keys of its sub-sequences (B, K, keys), the normalised
+  /// velocities that followed each (B, K, m D); and the last M frames' velocity features of
+  /// `history`, the first window's query input (B, M D). Undefined tensors when the model has
+  /// no memory or the source no key (ModelConfig::memory_slots): the decoder then reads zeros
+  /// for the attended velocity.
   struct Memory {
     torch::Tensor keys, values, tail;
   };
-  Memory memory_of(const torch::Tensor& history) const;
+  Memory memory_of(const torch::Tensor& source, const torch::Tensor& history) const;
+  /// The model's own memory of a sample: over the demonstration or over the history.
+  Memory memory_for(const torch::Tensor& history, const torch::Tensor& demo) const {
+    return memory_of(info.config.memory_from_demo && demo.defined() ? demo : history, history);
+  }
   /// The attended velocities of one window (B, m, D) for the query input `tail` (B, M D).
   torch::Tensor attend(const Memory& memory, const torch::Tensor& tail) const;
   /// Window after window from encoder state h, last pose and last velocity (B, D), b (B, Z):
@@ -85,8 +90,10 @@ struct MotionModel::Impl {
   /// motion the velocity is local (as features() computes it) and integrated in the world.
   torch::Tensor rollout(torch::Tensor h, torch::Tensor pose, torch::Tensor velocity, const torch::Tensor& b,
                         int frames, const Memory& memory = {}) const;
-  /// rollout() from a history (B, T, D): last velocity = last frame - the one before.
-  torch::Tensor rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames) const;
+  /// rollout() from a history (B, T, D): last velocity = last frame - the one before; `demo`
+  /// (B, L, D): the demonstration a demonstration memory reads (undefined: the history).
+  torch::Tensor rollout_from(const torch::Tensor& history, const torch::Tensor& b, int frames,
+                             const torch::Tensor& demo = {}) const;
 
   // ---- Eigen glue ----
   /// Last velocity (B, D) of a history (B, T, D): zero for one frame, local with local motion.
