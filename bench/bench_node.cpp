@@ -13,6 +13,7 @@
 // Usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S]
 //                   [--capacity N,N,...] [--skip-e2e] [--threads T] [--compute-only]
 //                   [--windows N] [--instrument naive|incremental|eigen] [--default-heap]
+//                   [--e2e-trace FILE.csv]
 // The heap is kept resident as stylecast-node keeps it (runtime/resident_heap.hpp);
 // --default-heap measures glibc's default instead (the difference: page faults every tick).
 // --instrument P runs only path P of figure 1 (for a profiler: callgrind or perf).
@@ -31,6 +32,7 @@
 #include <map>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -96,6 +98,7 @@ kinematics::PoseSequence synthetic_motion(const model::ModelInfo& info, int fram
 // ---- 1. compute per window ------------------------------------------------------------
 
 std::string g_instrument;  // --instrument: the only path run, and the one callgrind collects
+std::string g_e2e_trace;   // --e2e-trace: every end-to-end window's figures, as CSV
 
 /// Whether path `name` runs: all of them, or only the instrumented one (a profiler then sees
 /// nothing else, callgrind or perf alike).
@@ -255,7 +258,7 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
   sub.subscribe("pose/walker");
   sub.subscribe("prediction/walker");
   std::map<std::uint64_t, std::chrono::system_clock::time_point> published;  // frame index -> sim publish time
-  std::vector<double> latency_us, compute_us;
+  std::vector<double> latency_us, compute_us, at_s;  // at_s: receipt, seconds after warm-up
   const auto warm_until = Clock::now() + std::chrono::seconds(2);
   const auto until = warm_until + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   while (Clock::now() < until) {
@@ -270,6 +273,7 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
       auto it = published.find(w->first_frame_index() - 1);
       if (it == published.end()) continue;
       latency_us.push_back(std::chrono::duration<double, std::micro>(now_wall - it->second).count());
+      at_s.push_back(std::chrono::duration<double>(Clock::now() - warm_until).count());
       compute_us.push_back(std::chrono::duration<double, std::micro>(
                                transport::to_nanoseconds(w->compute_latency()))
                                .count());
@@ -277,6 +281,13 @@ void bench_e2e(const fs::path& bin, const fs::path& model_dir, const fs::path& t
   }
   node.send_signal(SIGINT);
   node.wait_for_exit(std::chrono::seconds(5));
+  if (!g_e2e_trace.empty()) {  // appended: one file for both transports
+    std::FILE* f = std::fopen(g_e2e_trace.c_str(), "a");
+    if (!f) throw std::runtime_error("--e2e-trace: cannot write " + g_e2e_trace);
+    for (std::size_t i = 0; i < latency_us.size(); ++i)
+      std::fprintf(f, "%s,%.6f,%.1f,%.1f\n", transport.c_str(), at_s[i], latency_us[i], compute_us[i]);
+    std::fclose(f);
+  }
   const auto p = percentiles(latency_us), c = percentiles(compute_us);
   std::printf("  %s %zu windows: sim publish -> prediction received  p50 %7.1f us  p99 %7.1f us  max %7.1f us\n",
               transport.c_str(), p.n, p.p50, p.p99, p.max);
@@ -376,6 +387,7 @@ int main(int argc, char** argv) {
     else if (a == "--compute-only") compute_only = true;
     else if (a == "--windows") windows = std::stoi(next());
     else if (a == "--instrument") g_instrument = next();
+    else if (a == "--e2e-trace") g_e2e_trace = next();
     else if (a == "--threads") threads = std::stoi(next());
     else if (a == "--capacity") {
       capacity.clear();
@@ -385,7 +397,8 @@ int main(int argc, char** argv) {
     } else {
       std::printf("usage: bench_node [--model DIR] [--h36m-model DIR] [--take FILE.bvh] [--e2e-seconds S] "
                   "[--skip-e2e] [--threads T] [--capacity N,N,...] [--compute-only] [--windows N] "
-                  "[--instrument naive|incremental|eigen] [--default-heap]\n"
+                  "[--instrument naive|incremental|eigen] [--default-heap] [--e2e-trace FILE.csv]\n"
+                  "--e2e-trace: appends transport,seconds,latency_us,compute_us for every end-to-end window\n"
                   "--default-heap: glibc's default malloc policy, not the node's (runtime/resident_heap.hpp)\n");
       return a == "--help" || a == "-h" ? 0 : 2;
     }
