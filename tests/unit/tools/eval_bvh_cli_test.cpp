@@ -114,25 +114,34 @@ TEST(EvalBvhCli, ATakeFromAnotherRigIsRetargetedAndScoresAsTheOriginal) {
       }
 }
 
-TEST(PredictCli, AContextFromAnotherRigIsPredictedOnItsOwnSkeleton) {
-  STYLECAST_REQUIRE_DATA("bandai2");
+// `stylecast predict` of the shipped locomotion model on a take and on a variant of it, each
+// written to BVH in a temporary directory and read back.
+class PredictCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    STYLECAST_REQUIRE_DATA("bandai2");
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  /// Runs predict on `context` (FILE:FIRST:LAST) with `options` and returns what it wrote.
+  kinematics::PoseClip predict(const std::string& context, const std::string& options, const std::string& out,
+                               const std::string& expect_in_output = "") {
+    const auto r = test::run_stylecast("predict --context '" + context + "' --model '" + model.string() + "' " + options +
+                                       " --out '" + (dir / out).string() + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    if (!expect_in_output.empty()) EXPECT_NE(r.output.find(expect_in_output), std::string::npos) << r.output;
+    return bvh::to_pose_clip(bvh::read_file(dir / out));
+  }
   const fs::path take = test::data_dir() / "bandai2" / "dataset-2_walk_normal_001.bvh";
   const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
-  const std::string tag = std::to_string(::getpid());
-  const fs::path dir = fs::temp_directory_path() / ("stylecast_predict_rig_" + tag);
-  fs::create_directories(dir);
+  const fs::path dir = fs::temp_directory_path() / ("stylecast_predict_cli_" + std::to_string(::getpid()));
+};
+
+TEST_F(PredictCli, AContextFromAnotherRigIsPredictedOnItsOwnSkeleton) {
   write_as_another_rig(take, dir / "rig.bvh");
-  const std::string common = " --model '" + model.string() + "' --frames 20";
-  const auto a = test::run_stylecast("predict --context '" + take.string() + ":0:60'" + common + " --out '" +
-                                     (dir / "a.bvh").string() + "'");
-  const auto b = test::run_stylecast("predict --context '" + (dir / "rig.bvh").string() + ":0:60'" + common +
-                                     " --up z --units m --out '" + (dir / "b.bvh").string() + "'");
-  ASSERT_EQ(a.exit_code, 0) << a.output;
-  ASSERT_EQ(b.exit_code, 0) << b.output;
-  EXPECT_NE(b.output.find("retargeted onto the model's skeleton"), std::string::npos) << b.output;
-  const kinematics::PoseClip pa = bvh::to_pose_clip(bvh::read_file(dir / "a.bvh"));
-  kinematics::PoseClip pb = bvh::to_pose_clip(bvh::read_file(dir / "b.bvh"));
-  fs::remove_all(dir);
+  const kinematics::PoseClip pa = predict(take.string() + ":0:60", "--frames 20", "a.bvh");
+  const kinematics::PoseClip pb = predict((dir / "rig.bvh").string() + ":0:60", "--frames 20 --up z --units m", "b.bvh",
+                                          "retargeted onto the model's skeleton");
   EXPECT_EQ(pb.skeleton.joint_names.front(), "Reference");  // written on the rig's own skeleton
   ASSERT_EQ(pa.poses.rows(), 20);
   ASSERT_EQ(pb.poses.rows(), 20);
@@ -147,29 +156,16 @@ TEST(PredictCli, AContextFromAnotherRigIsPredictedOnItsOwnSkeleton) {
   EXPECT_LT(worst, 0.05) << "cm";  // the same prediction, to the files' 6 decimals
 }
 
-TEST(PredictCli, AContextAtAnotherFrameRateIsPredictedAtItsOwn) {
+TEST_F(PredictCli, AContextAtAnotherFrameRateIsPredictedAtItsOwn) {
   // The take at 60 fps (interpolated): the model sees it at its 30 fps, the same frames as the
   // original's, and the 40 frames predicted at 60 fps run through the original's 20 at 30 fps.
-  STYLECAST_REQUIRE_DATA("bandai2");
-  const fs::path take = test::data_dir() / "bandai2" / "dataset-2_walk_normal_001.bvh";
-  const fs::path model = fs::path(STYLECAST_SOURCE_DIR) / "models" / "bandai-locomotion";
-  const fs::path dir = fs::temp_directory_path() / ("stylecast_predict_rate_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
   data::MotionFile at60 = data::read_motion(take);
   at60.clip.poses = kinematics::resample(at60.clip.poses, at60.clip.frame_time_s, at60.clip.frame_time_s / 2);
   at60.clip.frame_time_s /= 2;
   data::write_motion(dir / "at60.bvh", at60, at60.clip.poses);
-  const std::string m = " --model '" + model.string() + "'";
-  const auto a = test::run_stylecast("predict --context '" + take.string() + ":0:60'" + m + " --frames 20 --out '" +
-                                     (dir / "a.bvh").string() + "'");
-  const auto b = test::run_stylecast("predict --context '" + (dir / "at60.bvh").string() + ":0:119'" + m +
-                                     " --frames 40 --out '" + (dir / "b.bvh").string() + "'");
-  ASSERT_EQ(a.exit_code, 0) << a.output;
-  ASSERT_EQ(b.exit_code, 0) << b.output;
-  EXPECT_NE(b.output.find("60 fps resampled to the model's 30 fps"), std::string::npos) << b.output;
-  const kinematics::PoseClip pa = bvh::to_pose_clip(bvh::read_file(dir / "a.bvh"));
-  const kinematics::PoseClip pb = bvh::to_pose_clip(bvh::read_file(dir / "b.bvh"));
-  fs::remove_all(dir);
+  const kinematics::PoseClip pa = predict(take.string() + ":0:60", "--frames 20", "a.bvh");
+  const kinematics::PoseClip pb = predict((dir / "at60.bvh").string() + ":0:119", "--frames 40", "b.bvh",
+                                          "60 fps resampled to the model's 30 fps");
   ASSERT_EQ(pa.poses.rows(), 20);
   ASSERT_EQ(pb.poses.rows(), 40);
   EXPECT_NEAR(pb.frame_time_s, pa.frame_time_s / 2, 1e-6);
