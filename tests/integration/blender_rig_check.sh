@@ -9,20 +9,14 @@
 # Usage: blender_rig_check.sh BIN_DIR DATA_DIR SOURCE_DIR WORK_DIR. Exit 77 (skip) without Blender or data.
 set -euo pipefail
 bin=$1 data=$2 src=$3 work=$4
-command -v blender >/dev/null || { echo "SKIP: blender not installed (apt-get install blender)"; exit 77; }
-take="$data/bandai2/dataset-2_walk_normal_001.bvh"
-[ -f "$take" ] || { echo "SKIP: $take absent"; exit 77; }
-mkdir -p "$work"
+# shellcheck source=blender_rig_export.sh
+. "$src/tests/integration/blender_rig_export.sh"
 model="$src/models/bandai-locomotion"
-rig="$work/blender_rig.bvh"
-timeout 300 blender -b --factory-startup --python "$src/tests/integration/blender_export_rig.py" -- "$take" "$rig" 60 \
-  >"$work/blender_rig.log" 2>&1 || { tail -20 "$work/blender_rig.log"; echo "FAIL: Blender's export"; exit 1; }
 grep '^blender:' "$work/blender_rig.log"
 
-printf 'Hips: spine\nSpine: spine.001\njoint_Root: root\n' >"$work/blender_rig_map.yaml"
 "$bin/stylecast" eval bvh "$take" --model "$model" --windows all -q --json "$work/original.json" >/dev/null
 "$bin/stylecast" eval bvh "$rig" --model "$model" --windows all --up z --units m \
-  --joint-map "$work/blender_rig_map.yaml" --json "$work/rig.json" >"$work/rig.out" 2>&1 || { cat "$work/rig.out"; exit 1; }
+  --joint-map "$joint_map" --json "$work/rig.json" >"$work/rig.out" 2>&1 || { cat "$work/rig.out"; exit 1; }
 grep -q "UpperLeg_L <- thigh.L" "$work/rig.out" || { cat "$work/rig.out"; echo "FAIL: no joint map printed"; exit 1; }
 grep -q "60 fps resampled to the model's 30 fps" "$work/rig.out" || { cat "$work/rig.out"; echo "FAIL: not resampled"; exit 1; }
 set +e

@@ -8,15 +8,9 @@
 # Usage: blender_rig_stream.sh BIN_DIR DATA_DIR SOURCE_DIR WORK_DIR. Exit 77 (skip) without Blender or data.
 set -euo pipefail
 bin=$1 data=$2 src=$3 work=$4
-command -v blender >/dev/null || { echo "SKIP: blender not installed (apt-get install blender)"; exit 77; }
-take="$data/bandai2/dataset-2_walk_normal_001.bvh"
-[ -f "$take" ] || { echo "SKIP: $take absent"; exit 77; }
-mkdir -p "$work"
+# shellcheck source=blender_rig_export.sh
+. "$src/tests/integration/blender_rig_export.sh"
 rm -f "$work"/*.ep
-rig="$work/rig.bvh"
-timeout 300 blender -b --factory-startup --python "$src/tests/integration/blender_export_rig.py" -- "$take" "$rig" 60 \
-  >"$work/blender.log" 2>&1 || { tail -20 "$work/blender.log"; echo "FAIL: Blender's export"; exit 1; }
-printf 'Hips: spine\nSpine: spine.001\njoint_Root: root\n' >"$work/map.yaml"
 
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
@@ -35,7 +29,7 @@ original=$(wait_ep "$work/original.ep")
 rig_ep=$(wait_ep "$work/rig.ep")
 # Horizon 12 (400 ms at 30 fps): every window reaches 333 ms at 60 fps too, whatever the phase of
 # its newest frame against the model's frames.
-"$bin/stylecast-node" --model "$src/models/bandai-locomotion" --sub "$original" "$rig_ep" --joint-map "$work/map.yaml" \
+"$bin/stylecast-node" --model "$src/models/bandai-locomotion" --sub "$original" "$rig_ep" --joint-map "$joint_map" \
   --horizon 12 --stride 2 --pub 'tcp://127.0.0.1:*' --endpoint-file "$work/node.ep" --adapt-steps 0 >"$work/node.log" 2>&1 &
 pids+=($!)
 node=$(wait_ep "$work/node.ep")
