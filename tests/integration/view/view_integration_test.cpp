@@ -51,18 +51,27 @@ std::string http_exchange(int port, const std::string& request) {
   return reply;
 }
 
+/// The simulator streaming `take` as subject "walker", a node on it, and `stylecast view` on both
+/// on a free port: the view's process and port. Fails the test (fatally) when one does not start.
+void start_view(TestProcesses& procs, const fs::path& take, ChildProcess*& view, std::string& port_text) {
+  const auto eps = procs.start_sim_and_node(take, "walker");
+  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
+  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
+  view = &procs.start("view", {(kBin / "stylecast").string(), "view", "--sub", eps.sim, eps.node, "--port", "0",
+                               "--port-file", procs.file("view.port").string()});
+  port_text = wait_endpoint(procs.file("view.port"), *view, 20s);
+  ASSERT_FALSE(port_text.empty()) << procs.log("view");
+}
+
 TEST(ViewIntegration, FoxglovesClientSubscribesAndDecodesEveryTopicFromTheAdvertisedSchemas) {
   const fs::path take = test::take("walk_normal_001");
   if (!fs::exists(take)) GTEST_SKIP() << "absent: " << take;
   if (!fs::exists(kJudges / "node_modules" / "@foxglove" / "ws-protocol")) GTEST_SKIP() << "npm judges not installed";
   TestProcesses procs("stylecast_view_");
-  const auto eps = procs.start_sim_and_node(take, "walker");
-  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
-  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
-  ChildProcess& view = procs.start("view", {(kBin / "stylecast").string(), "view", "--sub", eps.sim, eps.node, "--port",
-                                            "0", "--port-file", procs.file("view.port").string()});
-  const std::string port_text = wait_endpoint(procs.file("view.port"), view, 20s);
-  ASSERT_FALSE(port_text.empty()) << procs.log("view");
+  ChildProcess* started = nullptr;
+  std::string port_text;
+  ASSERT_NO_FATAL_FAILURE(start_view(procs, take, started, port_text));
+  ChildProcess& view = *started;
   const int port = std::stoi(port_text);
 
   // The outside client: 5 messages of every pose/ and prediction/ topic, decoded.
@@ -126,13 +135,10 @@ TEST(ViewIntegration, TheSceneDecodesInFoxglovesClientAndThePageDrawsItInHeadles
   ASSERT_TRUE(fs::exists(kBin / ".." / "share" / "stylecast" / "web" / "three.module.js"))
       << "three.js is not vendored into the build (npm ci --prefix web, then cmake)";
   TestProcesses procs("stylecast_view_page_");
-  const auto eps = procs.start_sim_and_node(take, "walker");
-  ASSERT_FALSE(eps.sim.empty()) << procs.log("sim");
-  ASSERT_FALSE(eps.node.empty()) << procs.log("node");
-  ChildProcess& view = procs.start("view", {(kBin / "stylecast").string(), "view", "--sub", eps.sim, eps.node, "--port",
-                                            "0", "--port-file", procs.file("view.port").string()});
-  const std::string port_text = wait_endpoint(procs.file("view.port"), view, 20s);
-  ASSERT_FALSE(port_text.empty()) << procs.log("view");
+  ChildProcess* started = nullptr;
+  std::string port_text;
+  ASSERT_NO_FATAL_FAILURE(start_view(procs, take, started, port_text));
+  ChildProcess& view = *started;
   const int port = std::stoi(port_text);
 
   ChildProcess& judge = procs.start("judge", {"/usr/bin/env", "node", (kJudges / "foxglove_client.mjs").string(),
