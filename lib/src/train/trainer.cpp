@@ -304,9 +304,9 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
   torch::Tensor last = batch.history.select(1, H - 1);
   torch::Tensor vel = m.last_velocity(batch.history);
   const MotionModel::Impl::Memory memory = m.memory_for(batch.history, batch.demo);
-  // Under another take's b the memory is that take's demonstration too (a demonstration memory).
-  const MotionModel::Impl::Memory memory_other =
-      mc.memory_from_demo ? m.memory_for(batch.history, batch.demo.roll(1, 0)) : memory;
+  // Under another take's b the memory is that take's demonstration too (a demonstration memory);
+  // computed only when a cross-style term rolls out (once: gen_other).
+  auto memory_other = [&] { return mc.memory_from_demo ? m.memory_for(batch.history, batch.demo.roll(1, 0)) : memory; };
   torch::Tensor gen = m.rollout(h, last, vel, b, rolled, memory);
   Losses out;
   const torch::Tensor error = gen.narrow(1, 0, F) - batch.target;
@@ -319,7 +319,7 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
     // L_style: the statistics of the generation under b' (another take's latent) are those
     // of the demonstration b' came from. The demonstrations are real motion, so this pulls
     // cross-style generations towards real styles rather than towards whatever q_phi reads.
-    gen_other = m.rollout(h, last, vel, b.roll(1, 0), rolled, memory_other);
+    gen_other = m.rollout(h, last, vel, b.roll(1, 0), rolled, memory_other());
     const torch::Tensor target = feature_statistics(m.features(batch.demo)).roll(1, 0).detach();
     out.style = (feature_statistics(m.features(gen_other, last)) - target).abs().mean();
   }
@@ -330,7 +330,7 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
       // every b to one point no longer helps, so b is not detached.
       const long B = b.size(0);
       torch::Tensor b_other = b.roll(1, 0);
-      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled, memory_other);
+      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled, memory_other());
       torch::Tensor mu_other = m.encode_behavior(gen_other).first;
       torch::Tensor mu_own = m.encode_behavior(gen).first;
       torch::Tensor labels = torch::arange(B, torch::kLong);
@@ -341,7 +341,7 @@ Losses compute_losses(const MotionModel::Impl& m, const Batch& batch, double lam
       out.info = 0.5 * (nce(mu_other, b_other) + nce(mu_own, b));
     } else {
       torch::Tensor b_other = b.roll(1, 0).detach();
-      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled, memory_other);
+      if (!gen_other.defined()) gen_other = m.rollout(h, last, vel, b_other, rolled, memory_other());
       torch::Tensor mu_other = m.encode_behavior(gen_other).first;
       torch::Tensor mu_own = m.encode_behavior(gen).first;
       out.info = 0.5 * ((mu_other - b_other).pow(2).mean() + (mu_own - b.detach()).pow(2).mean());

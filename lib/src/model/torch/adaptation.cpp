@@ -78,14 +78,15 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
     h_fixed = a.encode_state(history);
   }
   const torch::Tensor last = history.select(1, H - 1), vel = a.last_velocity(history);
-  // A history memory over each episode's history; its keys are recomputed in every step for
-  // the scope that adapts the query and key maps (policy).
+  // The memory over each episode's history (or the demonstration); recomputed in every step
+  // only for the scope that adapts the query and key maps (policy).
   const torch::Tensor memory_source = info.config.memory_from_demo ? a.demo_tensor(demo) : history;
-  const Impl::Memory memory_fixed = o.scope == "policy" ? Impl::Memory{} : a.memory_of(memory_source, history);
+  auto memory = [&] { return a.memory_of(memory_source, history); };
+  const Impl::Memory memory_fixed = o.scope == "policy" ? Impl::Memory{} : memory();
   auto bc_loss = [&] {
     const torch::Tensor h = h_fixed.defined() ? h_fixed : a.encode_state(history);
     const torch::Tensor gen =
-        a.rollout(h, last, vel, b.expand({N, b.size(1)}), rolled, o.scope == "policy" ? a.memory_of(memory_source, history) : memory_fixed);
+        a.rollout(h, last, vel, b.expand({N, b.size(1)}), rolled, o.scope == "policy" ? memory() : memory_fixed);
     return ((gen.narrow(1, 0, F) - target).abs() / a.std).mean();
   };
   for (int step = 0; step < o.steps; ++step) {
