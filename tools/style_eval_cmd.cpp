@@ -627,7 +627,8 @@ void run_style_eval(const StyleEvalOptions& opt) {
                           {"lr_latent", opt.adapt.lr_latent}, {"lr_weights", opt.adapt.lr_weights},
                           {"pull", opt.adapt.pull},           {"history", opt.adapt.history},
                           {"target", opt.adapt.target},       {"stride", opt.adapt.stride},
-                          {"scope", opt.adapt.scope},         {"max_seconds", opt.adapt.max_seconds}};
+                          {"scope", opt.adapt.scope},         {"max_seconds", opt.adapt.max_seconds},
+                          {"foot_contact", opt.adapt.foot_contact}};
 
   if (unseen) {
     std::vector<std::string> held;
@@ -639,11 +640,23 @@ void run_style_eval(const StyleEvalOptions& opt) {
     std::printf("unseen styles (held out of %s's training):", unseen_name.c_str());
     for (const auto& s : held) std::printf(" %s", s.c_str());
     std::printf("; %zu trials, demonstrations of those styles only\n", unseen_trials.size());
+    // Joint speed and acceleration against the real motion of the demonstrated styles: these
+    // trials' demonstrations (a slow style's imitation should be slow), beside the seen trials'
+    // level the figures were once given against.
+    Naturalness real_held;
+    for (const auto& t : unseen_trials)
+      real_held.add(meter.measure(t.demo.topRows(std::min<Eigen::Index>(t.demo.rows(), opt.frames))));
+    std::printf("real demonstrations of the held-out styles: foot skate %.2f mm/frame, joint speed %.2f mm/frame "
+                "(x%.2f of all styles'), accel %.2f mm/frame^2 (x%.2f)\n",
+                real_held.skate_mm, real_held.speed_mm, real.speed_mm > 0 ? real_held.speed_mm / real.speed_mm : 0.0,
+                real_held.accel_mm, real.accel_mm > 0 ? real_held.accel_mm / real.accel_mm : 0.0);
     json un = json::object();
+    un["real_naturalness"] = naturalness_json(real_held, real);
     auto run_unseen = [&](const std::string& key, const std::string& label, const GenerationScore* baseline, auto&& generate) {
       auto g = score_generation(unseen_trials, cls, meter, skel, judge, styles, baseline, generate);
-      print_generation(label, g, real);
-      un[key] = generation_json(g, real);
+      print_generation(label, g, real_held);
+      un[key] = generation_json(g, real_held);
+      un[key]["naturalness_against_all_styles"] = naturalness_json(g.natural, real);
       return g;
     };
     const auto base = run_unseen("unseen_no_imitation", unseen_name + ", b from the initial frames", nullptr, without_demo(*unseen));
@@ -731,6 +744,10 @@ void add_style_eval_commands(CLI::App& app) {
   cmd->add_option("--adapt-latent-steps", opt->adapt.latent_steps, "steps that tune b alone first")->capture_default_str()->check(stylecast::cli::in_range(0, 10000));
   cmd->add_option("--adapt-lr", opt->adapt.lr_weights, "Adam step on the weights")->capture_default_str()->check(stylecast::cli::in_range(0.0, 1.0));
   cmd->add_option("--adapt-pull", opt->adapt.pull, "L2 pull to the trained weights")->capture_default_str()->check(stylecast::cli::in_range(0.0, 1e6));
+  cmd->add_option("--adapt-foot", opt->adapt.foot_contact,
+                  "weight of the foot-contact term: how far (mm a frame) the generated feet step from the "
+                  "demonstration's where its feet are down")
+      ->capture_default_str()->check(stylecast::cli::in_range(0.0, 1e3));
   cmd->add_option("--adapt-max-seconds", opt->adapt.max_seconds, "time budget of one adaptation (0: none, every step taken)")
       ->capture_default_str()->check(stylecast::cli::in_range(0.0, 3600.0));
   cmd->add_flag("--ablation", opt->ablation, "on the unseen styles, every adaptation scope (latent, decoder, policy)");

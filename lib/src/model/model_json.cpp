@@ -83,6 +83,8 @@ void validate_info(const ModelInfo& info) {
   if (c.has_memory() && c.memory_from_demo && (c.memory_slots(c.demo_min) < 1 || c.history <= c.memory_query))
     throw std::invalid_argument("model: a demonstration memory needs demo_min > memory_query + window and "
                                 "history > memory_query");
+  if (c.memory_residual && !c.has_memory())
+    throw std::invalid_argument("model: memory_residual needs a memory (memory_keys > 0)");
   if (c.local_motion != c.canonicalise)
     throw std::invalid_argument(c.canonicalise ? "model: canonicalise without local_motion is the first locomotion models' "
                                                  "representation (re-encoding every window), no longer read: retrain"
@@ -111,7 +113,7 @@ json config_json(const ModelConfig& c) {
           {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
           {"local_motion", c.local_motion}, {"history_max", c.history_max},
           {"memory_keys", c.memory_keys}, {"memory_query", c.memory_query},
-          {"memory_source", c.memory_from_demo ? "demo" : "history"}};
+          {"memory_source", c.memory_from_demo ? "demo" : "history"}, {"memory_residual", c.memory_residual}};
 }
 
 ModelConfig json_config(const json& j) {
@@ -138,6 +140,7 @@ ModelConfig json_config(const json& j) {
       throw std::invalid_argument("model: memory_source must be history or demo, not '" + source + "'");
     c.memory_from_demo = source == "demo";
   }
+  c.memory_residual = j.value("memory_residual", false);  // absent before session 15
   return c;
 }
 

@@ -27,6 +27,7 @@ std::vector<ParameterShape> parameter_shapes(const ModelInfo& info) {
   const long K = info.config.memory_keys, MD = info.config.memory_query * D;
   std::vector<ParameterShape> out;
   if (memory) out.insert(out.end(), {{"policy.memory_query.weight", K, MD, 2}, {"policy.memory_key.weight", K, MD, 2}});
+  if (memory && info.config.memory_residual) out.push_back({"policy.memory_gate", D, 1, 1});
   for (auto&& part : {gru("policy.encoder.", "_l0", 2 * D, H), gru("policy.decoder.", "", 2 * D + Z + (memory ? D : 0), H),
                       std::vector<ParameterShape>{{"policy.head.weight", D, H, 2}, {"policy.head.bias", D, 1, 1}},
                       gru("behavior.gru.", "_l0", 2 * D, Hb),

@@ -9,7 +9,8 @@
 //            hd = GRUCell(x, hd); velocity = (W hd + c) * velocity_std
 //            pose = pose + R(pose[heading]) velocity    (R = identity without local motion)
 //   h_{j+1} = encoder GRU over the window's frames from h_j (weights fixed)
-// and the loss is the mean over episodes, frames < F and dims of |pose - target| / std.
+// and the loss is the mean over episodes, frames < F and dims of |pose - target| / std, plus
+// the foot-contact term (foot_contact.hpp), linear in the poses but for its norm.
 // b and the decoder (GRUCell, head) are adapted; the encoder's weights never are, but the
 // gradient flows back through its feedback of each window into the windows before.
 #define EIGEN_USE_BLAS
@@ -17,6 +18,7 @@
 #include <stdexcept>
 
 #include "eigen_network.hpp"
+#include "stylecast/model/foot_contact.hpp"
 
 namespace stylecast::runtime {
 namespace {
@@ -108,8 +110,12 @@ class Episodes {
     const int m = net.info_.config.window;
     frames_ = (F_ + m - 1) / m * m;
     std::vector<MatF> windows;
-    for (int s = 0; s + H_ + F_ <= T; s += o.stride)
-      windows.push_back(net.modelled_rows(net.model_rows(demo.middleRows(s, H_ + F_), H_ - 1, nullptr)));  // D x (H + F)
+    std::vector<PoseSequence> rows;
+    for (int s = 0; s + H_ + F_ <= T; s += o.stride) {
+      rows.push_back(net.model_rows(demo.middleRows(s, H_ + F_), H_ - 1, nullptr));
+      windows.push_back(net.modelled_rows(rows.back()));  // D x (H + F)
+    }
+    feet_ = model::foot_contact_term(net.info_, demo, rows, H_, F_, o.foot_contact);
     N_ = static_cast<int>(windows.size());
     const int D = net.D_;
     target_.assign(F_, MatF(D, N_));
@@ -153,8 +159,9 @@ class Episodes {
     double total = 0;
     for (int f = 0; f < F_; ++f)
       total += ((pose_[f + 1] - target_[f]).array().abs().colwise() / net.std_.array()).sum();
+    const double feet = foot_loss(nullptr);
     if (grad_b) backward(net, static_cast<float>(scale), *grad_b, grad_dec, grad_head_w, grad_head_b);
-    return total * scale;
+    return total * scale + feet;
   }
 
  private:
@@ -188,6 +195,10 @@ class Episodes {
         gru_forward(net.decoder_, x, hd, dec_[t]);
         product(head, net.head_w_, hd);
         head.colwise() += net.head_b_;
+        // The memory's direct path (ModelConfig::memory_residual) adds a constant of the
+        // backward pass: the gate is not adapted.
+        if (memory && net.memory_gate_.size())
+          head += (x.bottomRows(D).array().colwise() * net.memory_gate_.array()).matrix();
         velocity_[t + 1] = head.array().colwise() * net.vstd_.array();
         MatF step = velocity_[t + 1];
         if (net.local()) net.rotate_horizontal(step, VecF(pose_[t].row(net.th_).transpose()));
@@ -207,6 +218,26 @@ class Episodes {
           if (!memory_[i].empty()) net.advance_tail(memory_[i], generated.middleCols(static_cast<Eigen::Index>(i) * m, m));
       }
     }
+  }
+
+  /// The foot-contact term of the last forward pass; with dP, its gradient added (dP[t]: pose_[t],
+  /// generated frame t - 1).
+  double foot_loss(std::vector<MatF>* dP) const {
+    if (feet_.empty()) return 0;
+    const float eps = static_cast<float>(model::FootContactTerm::kEpsMm);
+    const float c = static_cast<float>(feet_.weight / static_cast<double>(feet_.planted.size()));
+    double total = 0;
+    for (const model::PlantedFoot& pf : feet_.planted) {
+      Eigen::Vector2f slide = pf.base + pf.now * pose_[pf.frame + 1].col(pf.episode);
+      if (pf.frame > 0) slide -= pf.before * pose_[pf.frame].col(pf.episode);
+      const float norm = std::sqrt(slide.squaredNorm() + eps * eps);
+      total += norm - eps;
+      if (!dP) continue;
+      const Eigen::Vector2f u = slide * (c / norm);
+      (*dP)[pf.frame + 1].col(pf.episode).noalias() += pf.now.transpose() * u;
+      if (pf.frame > 0) (*dP)[pf.frame].col(pf.episode).noalias() -= pf.before.transpose() * u;
+    }
+    return total * c;
   }
 
   /// The velocity the encoder reads for generated frame t (pose_[t + 1] after pose_[t]).
@@ -232,6 +263,7 @@ class Episodes {
       const MatF diff = pose_[f + 1] - target_[f];
       dP[f + 1] = (diff.array().sign().colwise() / net.std_.array()).matrix() * scale;
     }
+    foot_loss(&dP);
     const VecF pose_scale = net.mask_.cwiseQuotient(net.std_);
     const VecF vel_scale = net.vstd_.cwiseInverse();
     grad_b = VecF::Zero(Z);
@@ -306,11 +338,12 @@ class Episodes {
   // every pass from it).
   std::vector<EigenNetwork::Memory> memory_;
   std::vector<VecF> tails_;
+  model::FootContactTerm feet_;  // empty without AdaptOptions::foot_contact
 };
 
 void check(const EigenNetwork& net, const PoseSequence& demo, const model::AdaptOptions& o) {
   if (o.steps < 0 || o.latent_steps < 0 || o.history < 2 || o.target < 1 || o.stride < 1 || !(o.lr_latent >= 0) ||
-      !(o.lr_weights >= 0) || !(o.pull >= 0) || !(o.max_seconds >= 0))
+      !(o.lr_weights >= 0) || !(o.pull >= 0) || !(o.max_seconds >= 0) || !(o.foot_contact >= 0))
     throw std::invalid_argument("adapt: options out of range (steps, latent_steps >= 0; history >= 2; target, stride >= 1)");
   if (o.scope != "latent" && o.scope != "decoder")
     throw std::invalid_argument("adapt: the node's scope must be latent or decoder, not '" + o.scope +

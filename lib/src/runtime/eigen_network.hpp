@@ -124,6 +124,7 @@ struct EigenNetwork {
     if (c.has_memory()) {
       memory_query_w_ = param(p, "policy.memory_query.weight");
       memory_key_w_ = param(p, "policy.memory_key.weight");
+      if (c.memory_residual) memory_gate_ = param(p, "policy.memory_gate");
     }
     if (decoder_.w_ih.cols() != 2 * D_ + c.latent + (c.has_memory() ? D_ : 0))
       throw std::invalid_argument(c.has_memory()
@@ -290,6 +291,7 @@ struct EigenNetwork {
   MatF decoder_motion_w_, decoder_style_w_;  // the decoder's W_ih split: [pose ; velocity] | b | attended
   MatF decoder_memory_w_;                     // (empty without a history memory)
   MatF memory_query_w_, memory_key_w_;
+  VecF memory_gate_;                 // ModelConfig::memory_residual (empty without)
   VecF head_b_, behavior_head_b_;
   std::vector<int> dims_;
   int D_ = 0;

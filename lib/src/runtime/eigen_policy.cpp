@@ -333,6 +333,7 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
         decoder_.gates(ws.dgi, ws.dh, ws.dgh);
         product(ws.head_out, head_w_, ws.dh);
         ws.head_out.colwise() += head_b_;
+        if (memory_gate_.size()) ws.head_out += (ws.memory_in.array().colwise() * memory_gate_.array()).matrix();
         ws.velocity = ws.head_out.array().colwise() * vstd_.array();
         if (local()) {  // local velocity: into the world through the current heading
           ws.step = ws.velocity;

@@ -84,7 +84,8 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   r.section(root, "data", {"kind", "dir", "subjects", "actions", "leak_free", "val_subjects", "val_fraction",
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
-                            "demo_min", "canonicalise", "drop_global", "local_motion", "memory_keys", "memory_query", "memory_source"});
+                            "demo_min", "canonicalise", "drop_global", "local_motion", "memory_keys", "memory_query", "memory_source",
+                            "memory_residual"});
   r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "augment_time_warp", "augment_amplitude", "augment_posture_rad", "augment_mirror", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
@@ -135,6 +136,9 @@ TrainerConfig load_config(const std::filesystem::path& path) {
   if (memory_source != "history" && memory_source != "demo")
     throw InputError(src, "model.memory_source must be history or demo, got '" + memory_source + "'");
   m.memory_from_demo = memory_source == "demo";
+  r.get(root, "model", "memory_residual", m.memory_residual);
+  if (m.memory_residual && !m.has_memory())
+    throw InputError(src, "model.memory_residual needs a memory (model.memory_keys > 0)");
   if (m.memory_keys < 0) throw InputError(src, "model.memory_keys must be >= 0 (0: no history memory)");
   if (m.memory_query < 1 || m.memory_query > 128) throw InputError(src, "model.memory_query must be 1 to 128 frames");
   if (m.local_motion != m.canonicalise)

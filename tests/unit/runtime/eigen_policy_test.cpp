@@ -164,15 +164,22 @@ TEST_P(EigenMatchesTorch, AnAdaptedSubjectGetsTheSameWindowsOnBothPathsFromTheSh
 
 TEST_P(EigenMatchesTorch, AdaptsToADemonstrationAsLibtorchDoes) {
   // The node adapts on the Eigen path (gradients by hand, eigen_adaptation.cpp); libtorch's
-  // autograd (MotionModel::adapt) is the reference: the same losses, b and adapted windows.
+  // autograd (MotionModel::adapt) is the reference: the same losses, b and adapted windows;
+  // without and with the foot-contact term (AdaptOptions::foot_contact).
   const std::filesystem::path dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / GetParam();
   if (!std::filesystem::exists(dir / "weights.pt")) GTEST_SKIP() << dir << " not found";
   auto model = std::make_shared<model::MotionModel>(model::MotionModel::load(dir));
   const auto& info = model->info();
   const auto demo = synthetic_motion(info, 60, 31);
+  double loss_without_feet = 0;
+  for (const double feet : {0.0, 0.05}) {
+  SCOPED_TRACE("foot_contact " + std::to_string(feet));
   model::AdaptOptions ao = model::AdaptOptions::with_steps(12);
   ao.max_seconds = 0;  // the same number of steps on both paths, however slow the machine
+  ao.foot_contact = feet;
   const model::Adaptation reference = model->adapt(demo, ao);
+  if (feet == 0) loss_without_feet = reference.loss_before;
+  else EXPECT_GT(reference.loss_before, loss_without_feet * (1 + 1e-3)) << "the demonstration plants a foot: the term adds";
   const auto eigen_main = eigen_of(*model);
   const AdaptedPredictor adapted = eigen_main->adapt(demo, ao);
   ASSERT_TRUE(adapted.predictor);
@@ -195,6 +202,7 @@ TEST_P(EigenMatchesTorch, AdaptsToADemonstrationAsLibtorchDoes) {
   expect_close(adapted.predictor->rollout(*es, adapted.b, info.config.horizon), want, 1e-3);
   // Adaptation changed the windows by far more than the two paths differ.
   EXPECT_GT((want - eigen_main->rollout(*es, adapted.b, info.config.horizon)).cwiseAbs().maxCoeff(), 1e-2);
+  }
 }
 
 TEST_P(EigenMatchesTorch, TheEncoderSeesTheHistoryLengthsTrainingSaw) {
@@ -232,15 +240,17 @@ INSTANTIATE_TEST_SUITE_P(ShippedModels, EigenMatchesTorch, ::testing::Values("h3
 // where an untrained model has zeros (the head) and in the query and key maps: both paths give
 // the same windows for histories with every key, with a few and with none (shorter than M + m),
 // for queries shorter and longer than a window (the next window's query then mixes observed and
-// generated frames), one subject at a time and as one batch.
+// generated frames), one subject at a time and as one batch; with and without the memory's
+// direct path to the output (ModelConfig::memory_residual, its gate random too).
 TEST(EigenHistoryMemory, SameWindowsOnBothPathsForEveryHistoryLength) {
   const auto dir = std::filesystem::path(STYLECAST_SOURCE_DIR) / "models" / "h36m";
   model::ModelInfo info = model::read_model_info(dir);
   const int m = info.config.window;
-  for (int query : {5, 12}) {
-    SCOPED_TRACE("memory_query " + std::to_string(query));
+  for (const auto& [query, residual] : {std::pair{5, false}, std::pair{12, false}, std::pair{12, true}}) {
+    SCOPED_TRACE("memory_query " + std::to_string(query) + (residual ? ", residual" : ""));
     info.config.memory_keys = 16;
     info.config.memory_query = query;
+    info.config.memory_residual = residual;
     model::ModelParameters p{info, model::MotionModel(info, 3).parameters()};
     std::mt19937 rng(11);
     std::normal_distribution<float> normal(0.0f, 1.0f);

@@ -57,6 +57,8 @@ TEST(TrainerConfig, AHistoryMemoryNeedsOneHistoryLengthAndRoomForAKey) {
             std::string::npos);
   EXPECT_NE(config_error(data + "model:\n  memory_keys: 16\n  memory_query: 0\n").find("1 to 128"), std::string::npos);
   EXPECT_NE(config_error(data + "model:\n  memory_keys: -1\n").find(">= 0"), std::string::npos);
+  EXPECT_EQ(config_error(data + "model:\n  memory_keys: 16\n  memory_residual: true\n"), "");
+  EXPECT_NE(config_error(data + "model:\n  memory_residual: true\n").find("needs a memory"), std::string::npos);
 }
 
 }  // namespace

@@ -141,15 +141,16 @@ TEST(Trainer, MirroredSamplesNeedSidedJointsAndLeaveValidationAlone) {
 
 TEST(Trainer, AMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
   const auto data = synthetic_data();
-  for (const bool from_demo : {false, true}) {
-    SCOPED_TRACE(from_demo ? "demonstration memory" : "history memory");
-    const fs::path dir = fresh_dir(from_demo ? "memory-demo" : "memory-history");
+  for (const auto& [from_demo, residual] : {std::pair{false, false}, std::pair{true, false}, std::pair{false, true}}) {
+    SCOPED_TRACE(std::string(from_demo ? "demonstration memory" : "history memory") + (residual ? ", residual" : ""));
+    const fs::path dir = fresh_dir(std::string(from_demo ? "memory-demo" : "memory-history") + (residual ? "-residual" : ""));
     auto cfg = tiny_config(dir, 40, 0.0);
     cfg.model.memory_keys = 8;
     // history 10, window 4: keys at frames 1, 2 and 3 of the history; demonstrations of 6-12
     // frames: 1-7 keys.
     cfg.model.memory_query = from_demo ? 1 : 3;
     cfg.model.memory_from_demo = from_demo;
+    cfg.model.memory_residual = residual;
     train(cfg, data, dir / "model");
     const auto bc = csv_column(dir / "model" / "train_log.csv", "l_bc");
     ASSERT_GE(bc.size(), 4u);
@@ -166,6 +167,12 @@ TEST(Trainer, AMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
       EXPECT_EQ(p.parameters.at(name).cols(), cfg.model.memory_query * D) << name;
       EXPECT_GT(p.parameters.at(name).cwiseAbs().maxCoeff(), 0.0f) << name;
     }
+    EXPECT_EQ(m.info().config.memory_residual, residual);
+    ASSERT_EQ(p.parameters.count("policy.memory_gate"), residual ? 1u : 0u);
+    if (residual) {  // the gate starts at 0 and learned
+      EXPECT_EQ(p.parameters.at("policy.memory_gate").size(), D);
+      EXPECT_GT(p.parameters.at("policy.memory_gate").cwiseAbs().maxCoeff(), 0.0f);
+    }
     const PoseSequence history = data.validation[0].poses.topRows(10);
     const PoseSequence demo = data.validation[1].poses.topRows(12);
     const Eigen::VectorXf b = m.encode_behavior(demo);
@@ -180,7 +187,7 @@ TEST(Trainer, AMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "bandai-locomotion-unseen-memory.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "h36m-memory-residual.yaml", "bandai-locomotion-unseen-memory.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }

@@ -53,6 +53,11 @@ struct ModelConfig {
   /// The query is the context's last M frames either way. A demonstration memory runs in
   /// libtorch only so far (training, eval, predict), not in the node's Eigen network.
   bool memory_from_demo = false;
+  /// A direct path from the memory to the output: each step's velocity is the head's output
+  /// plus a learned per-dimension gate times the attended velocity (normalised units; the
+  /// gate starts at 0), so copying what followed the matching sub-sequence needs no detour
+  /// through the GRU, as History Repeats Itself adds its attended motion to its output.
+  bool memory_residual = false;
 
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "internal/model_impl.hpp"
+#include "stylecast/model/foot_contact.hpp"
 
 namespace stylecast::model {
 
@@ -28,7 +29,7 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
   const auto& info = impl_->info;
   const int m = info.config.window;
   if (o.steps < 0 || o.latent_steps < 0 || o.history < 2 || o.target < 1 || o.stride < 1 || !(o.lr_latent >= 0) ||
-      !(o.lr_weights >= 0) || !(o.pull >= 0) || !(o.max_seconds >= 0))
+      !(o.lr_weights >= 0) || !(o.pull >= 0) || !(o.max_seconds >= 0) || !(o.foot_contact >= 0))
     throw std::invalid_argument("adapt: options out of range (steps, latent_steps >= 0; history >= 2; target, stride >= 1)");
   if (o.scope != "latent" && o.scope != "decoder" && o.scope != "policy")
     throw std::invalid_argument("adapt: scope must be latent, decoder or policy, not '" + o.scope + "'");
@@ -41,8 +42,10 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
   Impl& a = out.model.impl();
   // Episodes, each in the canonical frame of its last history frame, as the trainer samples.
   std::vector<torch::Tensor> histories, targets;
+  std::vector<PoseSequence> rows;
   for (int s = 0; s + H + F <= T; s += o.stride) {
-    const torch::Tensor w = a.modelled(a.model_rows(demo.middleRows(s, H + F), H - 1, nullptr));
+    rows.push_back(a.model_rows(demo.middleRows(s, H + F), H - 1, nullptr));
+    const torch::Tensor w = a.modelled(rows.back());
     histories.push_back(w.narrow(0, 0, H));
     targets.push_back(w.narrow(0, H, F));
   }
@@ -83,11 +86,43 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
   const torch::Tensor memory_source = info.config.memory_from_demo ? a.demo_tensor(demo) : history;
   auto memory = [&] { return a.memory_of(memory_source, history); };
   const Impl::Memory memory_fixed = o.scope == "policy" ? Impl::Memory{} : memory();
+  // The foot-contact term's planted feet as tensors: the slide of each is
+  // base + now g(frame) - before g(frame - 1), rows of the (N F, D) generated frames.
+  const FootContactTerm feet = foot_contact_term(info, demo, rows, H, F, o.foot_contact);
+  torch::Tensor foot_base, foot_now, foot_before, foot_at, foot_prev;
+  if (!feet.empty()) {
+    const long P = static_cast<long>(feet.planted.size()), D = a.dims;
+    foot_base = torch::empty({P, 2});
+    foot_now = torch::empty({P, 2, D});
+    foot_before = torch::empty({P, 2, D});
+    foot_at = torch::empty({P}, torch::kLong);
+    foot_prev = torch::empty({P}, torch::kLong);
+    for (long p = 0; p < P; ++p) {
+      const PlantedFoot& pf = feet.planted[static_cast<std::size_t>(p)];
+      for (int c = 0; c < 2; ++c) {
+        foot_base[p][c] = pf.base[c];
+        for (long d = 0; d < D; ++d) {
+          foot_now[p][c][d] = pf.now(c, d);
+          foot_before[p][c][d] = pf.before(c, d);
+        }
+      }
+      foot_at[p] = static_cast<long>(pf.episode) * F + pf.frame;
+      foot_prev[p] = static_cast<long>(pf.episode) * F + std::max(0, pf.frame - 1);  // `before` is 0 at frame 0
+    }
+  }
   auto bc_loss = [&] {
     const torch::Tensor h = h_fixed.defined() ? h_fixed : a.encode_state(history);
     const torch::Tensor gen =
         a.rollout(h, last, vel, b.expand({N, b.size(1)}), rolled, o.scope == "policy" ? memory() : memory_fixed);
-    return ((gen.narrow(1, 0, F) - target).abs() / a.std).mean();
+    torch::Tensor loss = ((gen.narrow(1, 0, F) - target).abs() / a.std).mean();
+    if (foot_base.defined()) {
+      const torch::Tensor g = gen.narrow(1, 0, F).reshape({N * F, a.dims});
+      const torch::Tensor slide = foot_base + torch::bmm(foot_now, g.index_select(0, foot_at).unsqueeze(2)).squeeze(2) -
+                                  torch::bmm(foot_before, g.index_select(0, foot_prev).unsqueeze(2)).squeeze(2);
+      const double eps = FootContactTerm::kEpsMm;
+      loss = loss + feet.weight * ((slide.pow(2).sum(1) + eps * eps).sqrt() - eps).mean();
+    }
+    return loss;
   };
   for (int step = 0; step < o.steps; ++step) {
     if (o.max_seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() > o.max_seconds) break;

@@ -54,7 +54,7 @@ void set_inference_threads(int threads) { torch::set_num_threads(std::max(1, thr
 // ---------------------------------------------------------------------------------------
 // Networks
 
-PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent, int keys, int query_frames) {
+PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent, int keys, int query_frames, bool residual) {
   encoder = register_module("encoder", torch::nn::GRU(torch::nn::GRUOptions(2 * dims, hidden)));
   const int memory_in = keys > 0 ? dims : 0;
   decoder = register_module("decoder",
@@ -64,6 +64,7 @@ PolicyNetImpl::PolicyNetImpl(int dims, int hidden, int latent, int keys, int que
     const int in = query_frames * dims;
     memory_query = register_module("memory_query", torch::nn::Linear(torch::nn::LinearOptions(in, keys).bias(false)));
     memory_key = register_module("memory_key", torch::nn::Linear(torch::nn::LinearOptions(in, keys).bias(false)));
+    if (residual) memory_gate = register_parameter("memory_gate", torch::zeros({dims}));
   }
   torch::NoGradGuard no_grad;
   head->weight.zero_();
@@ -100,7 +101,8 @@ MotionModel::Impl::Impl(ModelInfo info_in, std::uint64_t seed) : info(std::move(
   static std::mutex init_mutex;
   std::lock_guard<std::mutex> lock(init_mutex);
   torch::manual_seed(seed);
-  policy = PolicyNet(dims, info.config.hidden, info.config.latent, info.config.memory_keys, info.config.memory_query);
+  policy = PolicyNet(dims, info.config.hidden, info.config.latent, info.config.memory_keys, info.config.memory_query,
+                     info.config.memory_residual);
   behavior = BehaviorEncoder(dims, info.config.behavior_hidden, info.config.latent);
 }
 
@@ -215,7 +217,9 @@ torch::Tensor MotionModel::Impl::rollout(torch::Tensor h, torch::Tensor pose, to
       torch::Tensor x = memory_in ? torch::cat({p, velocity / velocity_std, b, attended.select(1, k)}, 1)
                                   : torch::cat({p, velocity / velocity_std, b}, 1);
       hd = policy->decoder->forward(x, hd);
-      velocity = policy->head->forward(hd) * velocity_std;
+      torch::Tensor out_k = policy->head->forward(hd);
+      if (policy->memory_gate.defined()) out_k = out_k + policy->memory_gate * attended.select(1, k);
+      velocity = out_k * velocity_std;
       // Local motion: the velocity is in the current pose's heading frame.
       pose = pose + (local() ? rotate_horizontal(velocity, pose.select(-1, traj_heading)) : velocity);
       window.push_back(pose);

@@ -19,11 +19,12 @@ namespace stylecast::model {
 /// With a history memory (ModelConfig::memory_keys) also the query and key maps (no bias), and
 /// the decoder reads [pose ; velocity ; b ; attended velocity].
 struct PolicyNetImpl : torch::nn::Module {
-  PolicyNetImpl(int dims, int hidden, int latent, int memory_keys, int memory_query);
+  PolicyNetImpl(int dims, int hidden, int latent, int memory_keys, int memory_query, bool memory_residual);
   torch::nn::GRU encoder{nullptr};
   torch::nn::GRUCell decoder{nullptr};
   torch::nn::Linear head{nullptr};
   torch::nn::Linear memory_query{nullptr}, memory_key{nullptr};
+  torch::Tensor memory_gate;  ///< (D), ModelConfig::memory_residual; undefined without
 };
 TORCH_MODULE(PolicyNet);
 
