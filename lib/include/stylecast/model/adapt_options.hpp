@@ -19,8 +19,9 @@ struct AdaptOptions {
   double lr_weights = 2e-3;   ///< Adam's step on the weights
   double pull = 1e-2;         ///< weight of || w - w_trained ||^2 (sum over the adapted weights)
   /// Weight of the foot-contact term (foot_contact.hpp): how far, in mm a frame, the generated
-  /// feet step from the demonstration's where its feet are down (mean). 0: none.
-  double foot_contact = 0.0;
+  /// feet step from the demonstration's where its feet are down (mean). 0: none. 0.003: chosen
+  /// on the validation model (README, session 15), from 0, 0.003, 0.01 and 0.03.
+  double foot_contact = 0.003;
   int history = 20;           ///< frames of each episode's history
   int target = 30;            ///< frames of each episode's continuation (rounded down to fit)
   int stride = 2;             ///< frames between episode starts
