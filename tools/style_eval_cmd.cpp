@@ -33,6 +33,7 @@
 #include "stylecast/data/takes.hpp"
 #include "stylecast/eval/h36m_eval.hpp"
 #include "stylecast/kinematics/pose_vector.hpp"
+#include "stylecast/model/foot_contact.hpp"
 #include "stylecast/model/motion_model.hpp"
 #include "stylecast/render/stick_figure.hpp"
 #include "stylecast/model/style_classifier.hpp"
@@ -64,13 +65,6 @@ struct StyleEvalOptions {
   bool ablation = false;      // every adaptation scope, on the unseen styles
 };
 
-double unit_to_mm(const std::string& unit) {
-  if (unit == "mm") return 1.0;
-  if (unit == "cm") return 10.0;
-  if (unit == "m") return 1000.0;
-  throw std::invalid_argument("unknown length unit " + unit);
-}
-
 // ---------------------------------------------------------------------------------------
 // Naturalness: foot skating and joint-speed statistics
 
@@ -95,13 +89,8 @@ struct Naturalness {
 class NaturalnessMeter {
  public:
   /// Foot joints by name ("foot", "toe"); contact heights from real clips (see calibrate).
-  explicit NaturalnessMeter(const kinematics::Skeleton& s) : skel_(s), mm_(unit_to_mm(s.length_unit)) {
-    for (int j = 0; j < s.joint_count(); ++j) {
-      std::string n = s.joint_names[j];
-      std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
-      if (n.find("foot") != std::string::npos || n.find("toe") != std::string::npos) feet_.push_back(j);
-    }
-  }
+  explicit NaturalnessMeter(const kinematics::Skeleton& s)
+      : skel_(s), mm_(kinematics::millimetres_per_unit(s.length_unit)), feet_(model::foot_joints(s)) {}
   /// A foot is down when its height is within 3 cm of its 5th percentile over real clips.
   void calibrate(const std::vector<PoseSequence>& real) {
     std::vector<std::vector<double>> heights(feet_.size());
@@ -320,7 +309,7 @@ struct GenerationScore {
 /// Joint positions (mm) relative to the translation joint, in the heading frame of frame 0.
 std::vector<kinematics::JointPositions> body_positions(const kinematics::Skeleton& skel, const PoseSequence& poses) {
   const PoseSequence canon = kinematics::canonicalise(skel, poses, kinematics::canonical_frame(skel, poses.row(0)));
-  const double mm = unit_to_mm(skel.length_unit);
+  const double mm = kinematics::millimetres_per_unit(skel.length_unit);
   std::vector<kinematics::JointPositions> out;
   for (Eigen::Index f = 0; f < canon.rows(); ++f) {
     kinematics::JointPositions p = kinematics::forward_kinematics(skel, canon.row(f).transpose());

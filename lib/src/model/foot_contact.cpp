@@ -9,7 +9,6 @@
 #include "stylecast/kinematics/pose_vector.hpp"
 
 namespace stylecast::model {
-namespace {
 
 std::vector<int> foot_joints(const kinematics::Skeleton& s) {
   std::vector<int> feet;
@@ -20,6 +19,8 @@ std::vector<int> foot_joints(const kinematics::Skeleton& s) {
   }
   return feet;
 }
+
+namespace {
 
 /// The feet's world positions of one model row (pose_dim + 1 wide; the canonical frame's
 /// horizontal rotation and offset do not change a slide's length).
@@ -76,7 +77,7 @@ FootContactTerm foot_contact_term(const ModelInfo& info, const PoseSequence& dem
 
   struct Linear {  // a foot at one row: height (length units), Jacobian (mm per unit), J y
     double height = 0;
-    Eigen::Vector2d jy;
+    Eigen::Vector2d jy = Eigen::Vector2d::Zero();
     Eigen::Matrix<float, 2, Eigen::Dynamic> J;
   };
   auto linearise = [&](const Eigen::RowVectorXd& r, std::vector<Linear>& out, bool with_jacobian) {

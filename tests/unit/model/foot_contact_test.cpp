@@ -54,12 +54,8 @@ TEST(FootContactTerm, LinearisesTheFeetOfARealWalkAroundTheDemonstration) {
   };
   // Which foot each term is (they are in skeleton order, but the test asks forward kinematics):
   // the one whose true step error the linearisation matches best.
-  std::vector<int> feet;
-  for (int j = 0; j < info.skeleton.joint_count(); ++j) {
-    std::string n = info.skeleton.joint_names[j];
-    for (auto& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (n.find("foot") != std::string::npos || n.find("toe") != std::string::npos) feet.push_back(j);
-  }
+  const std::vector<int> feet = foot_joints(info.skeleton);
+  ASSERT_EQ(feet.size(), 4u) << "the Bandai skeleton's feet and toes";
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 1.0);
   double worst_exact = 0, worst_linear = 0, moved = 0;

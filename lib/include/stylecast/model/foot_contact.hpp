@@ -44,6 +44,10 @@ struct FootContactTerm {
   bool empty() const { return planted.empty() || weight <= 0; }
 };
 
+/// The joints that count as feet: those named "foot" or "toe" (any case). The foot-skate measure
+/// of `eval style` reads the same.
+std::vector<int> foot_joints(const kinematics::Skeleton& skeleton);
+
 /// The planted feet of the episodes (each `rows`: history + target model rows, pose_dim + 1
 /// wide as model_rows gives them; the target's first frame at row `history`, `frames` of them).
 /// Feet: the joints named "foot" or "toe"; a foot is down where its height is within 3 cm of its
