@@ -228,12 +228,12 @@ class Episodes {
     const float c = static_cast<float>(feet_.weight / static_cast<double>(feet_.planted.size()));
     double total = 0;
     for (const model::PlantedFoot& pf : feet_.planted) {
-      Eigen::Vector2f slide = pf.base + pf.now * pose_[pf.frame + 1].col(pf.episode);
-      if (pf.frame > 0) slide -= pf.before * pose_[pf.frame].col(pf.episode);
-      const float norm = std::sqrt(slide.squaredNorm() + eps * eps);
+      Eigen::Vector2f error = pf.base + pf.now * pose_[pf.frame + 1].col(pf.episode);
+      if (pf.frame > 0) error -= pf.before * pose_[pf.frame].col(pf.episode);
+      const float norm = std::sqrt(error.squaredNorm() + eps * eps);
       total += norm - eps;
       if (!dP) continue;
-      const Eigen::Vector2f u = slide * (c / norm);
+      const Eigen::Vector2f u = error * (c / norm);
       (*dP)[pf.frame + 1].col(pf.episode).noalias() += pf.now.transpose() * u;
       if (pf.frame > 0) (*dP)[pf.frame].col(pf.episode).noalias() -= pf.before.transpose() * u;
     }

@@ -17,20 +17,23 @@ status=0
 fail() { echo "FAIL: $*"; status=1; }
 want=$(grep '^[a-z0-9]' "$source/scripts/robot-packages" | paste -sd, | sed 's/,/, /g')
 [ "$(dpkg-deb -f "$runtime" Depends)" = "$want" ] || fail "stylecast Depends '$(dpkg-deb -f "$runtime" Depends)', not '$want'"
-dpkg-deb -f "$runtime" Depends | grep -q torch && fail "stylecast depends on libtorch"
-dpkg-deb -f "$ml" Depends | grep -q libtorch || fail "stylecast-ml does not declare libtorch"
-contents() { dpkg-deb -c "$1" | awk '{print $6}'; }
+[[ $(dpkg-deb -f "$runtime" Depends) == *torch* ]] && fail "stylecast depends on libtorch"
+[[ $(dpkg-deb -f "$ml" Depends) == *libtorch* ]] || fail "stylecast-ml does not declare libtorch"
+# Each package's file list, read once into a file: `dpkg-deb -c | grep -q` fails under pipefail
+# whenever grep finds its line and exits before dpkg-deb has written the rest (SIGPIPE; it
+# failed so in one CI run).
+for p in "$runtime" "$ml" "$dev"; do dpkg-deb -c "$p" | awk '{print $6}' > "$p.list"; done
 for f in ./usr/bin/stylecast-node ./usr/bin/stylecast-sim ./usr/bin/stylecast \
          ./usr/share/stylecast/models/bandai-locomotion/weights.bin ./usr/share/stylecast/models/h36m/model.json; do
-  contents "$runtime" | grep -qx "$f" || fail "stylecast lacks $f"
+  grep -qx "$f" "$runtime.list" || fail "stylecast lacks $f"
 done
-contents "$runtime" | grep -E 'weights\.pt$|stylecast-ml$' && fail "stylecast holds libtorch files"
+grep -E 'weights\.pt$|stylecast-ml$' "$runtime.list" && fail "stylecast holds libtorch files"
 for f in ./usr/bin/stylecast-ml ./usr/share/stylecast/models/bandai-locomotion/weights.pt; do
-  contents "$ml" | grep -qx "$f" || fail "stylecast-ml lacks $f"
+  grep -qx "$f" "$ml.list" || fail "stylecast-ml lacks $f"
 done
 for f in ./usr/lib/cmake/stylecast/stylecastConfig.cmake ./usr/lib/libstylecast_transport.a \
          ./usr/include/stylecast/transport/socket.hpp ./usr/share/stylecast/proto/stylecast_msgs.fds; do
-  contents "$dev" | grep -qx "$f" || fail "stylecast-dev lacks $f"
+  grep -qx "$f" "$dev.list" || fail "stylecast-dev lacks $f"
 done
 ls -l "$work"/*.deb | awk '{print $5, $9}' | sed "s|$work/||"
 [ $status = 0 ] && echo "ok: stylecast, stylecast-ml and stylecast-dev $version"

@@ -29,7 +29,7 @@ for f in bin/stylecast-node bin/stylecast-sim bin/stylecast lib/cmake/stylecast/
 done
 pc() { PKG_CONFIG_PATH=$prefix/lib/pkgconfig pkg-config "$@" stylecast; }
 [ -e "$(pc --variable=includedir)/stylecast/transport/socket.hpp" ] && [ -e "$(pc --variable=libdir)/libstylecast_transport.a" ] &&
-  pc --libs | grep -q -- "-lstylecast_transport" || { echo "FAIL: pkg-config stylecast gives '$(pc --cflags --libs)'"; exit 1; }
+  grep -q -- "-lstylecast_transport" <<< "$(pc --libs)" || { echo "FAIL: pkg-config stylecast gives '$(pc --cflags --libs)'"; exit 1; }
 
 cmake -S "$source/examples/cpp" -B "$work/example" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS="$cxxflags" -DCMAKE_EXE_LINKER_FLAGS="$cxxflags" > "$work/example-configure.log" ||

@@ -86,8 +86,9 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
   const torch::Tensor memory_source = info.config.memory_from_demo ? a.demo_tensor(demo) : history;
   auto memory = [&] { return a.memory_of(memory_source, history); };
   const Impl::Memory memory_fixed = o.scope == "policy" ? Impl::Memory{} : memory();
-  // The foot-contact term's planted feet as tensors: the slide of each is
-  // base + now g(frame) - before g(frame - 1), rows of the (N F, D) generated frames.
+  // The foot-contact term's feet as tensors: the step error of each is
+  // base + now g(frame) - before g(frame - 1), g a row of the (N F, D) generated frames.
+  // Filled through accessors: indexing a tensor element by element costs a dispatch each.
   const FootContactTerm feet = foot_contact_term(info, demo, rows, H, F, o.foot_contact);
   torch::Tensor foot_base, foot_now, foot_before, foot_at, foot_prev;
   if (!feet.empty()) {
@@ -97,17 +98,20 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
     foot_before = torch::empty({P, 2, D});
     foot_at = torch::empty({P}, torch::kLong);
     foot_prev = torch::empty({P}, torch::kLong);
+    auto base = foot_base.accessor<float, 2>();
+    auto now = foot_now.accessor<float, 3>(), before = foot_before.accessor<float, 3>();
+    auto at = foot_at.accessor<long, 1>(), prev = foot_prev.accessor<long, 1>();
     for (long p = 0; p < P; ++p) {
       const PlantedFoot& pf = feet.planted[static_cast<std::size_t>(p)];
       for (int c = 0; c < 2; ++c) {
-        foot_base[p][c] = pf.base[c];
+        base[p][c] = pf.base[c];
         for (long d = 0; d < D; ++d) {
-          foot_now[p][c][d] = pf.now(c, d);
-          foot_before[p][c][d] = pf.before(c, d);
+          now[p][c][d] = pf.now(c, d);
+          before[p][c][d] = pf.before(c, d);
         }
       }
-      foot_at[p] = static_cast<long>(pf.episode) * F + pf.frame;
-      foot_prev[p] = static_cast<long>(pf.episode) * F + std::max(0, pf.frame - 1);  // `before` is 0 at frame 0
+      at[p] = static_cast<long>(pf.episode) * F + pf.frame;
+      prev[p] = static_cast<long>(pf.episode) * F + std::max(0, pf.frame - 1);  // `before` is 0 at frame 0
     }
   }
   auto bc_loss = [&] {
@@ -117,10 +121,10 @@ Adaptation MotionModel::adapt(const PoseSequence& demo, const AdaptOptions& o) c
     torch::Tensor loss = ((gen.narrow(1, 0, F) - target).abs() / a.std).mean();
     if (foot_base.defined()) {
       const torch::Tensor g = gen.narrow(1, 0, F).reshape({N * F, a.dims});
-      const torch::Tensor slide = foot_base + torch::bmm(foot_now, g.index_select(0, foot_at).unsqueeze(2)).squeeze(2) -
+      const torch::Tensor error = foot_base + torch::bmm(foot_now, g.index_select(0, foot_at).unsqueeze(2)).squeeze(2) -
                                   torch::bmm(foot_before, g.index_select(0, foot_prev).unsqueeze(2)).squeeze(2);
       const double eps = FootContactTerm::kEpsMm;
-      loss = loss + feet.weight * ((slide.pow(2).sum(1) + eps * eps).sqrt() - eps).mean();
+      loss = loss + feet.weight * ((error.pow(2).sum(1) + eps * eps).sqrt() - eps).mean();
     }
     return loss;
   };
