@@ -63,6 +63,7 @@ struct StyleEvalOptions {
     return o;
   }();
   bool ablation = false;      // every adaptation scope, on the unseen styles
+  double plant_feet_mm = -1;  // >= 0: every model's ModelConfig::foot_planting_mm (else its own)
 };
 
 // ---------------------------------------------------------------------------------------
@@ -352,31 +353,43 @@ Eigen::VectorXd style_statistics(const kinematics::Skeleton& skel, const PoseSeq
 // The position-statistic judge: shares nothing with the classifier or any training loss.
 // A clip's statistic is, per joint, the mean and spread of its position relative to the hips in
 // the heading frame of its first frame, and its mean speed (mm a frame); features are scaled by
-// their spread over the reference takes. The reference of style s is the mean statistic of the
+// a clip's spread about its style and content (below). The reference of style s is the mean statistic of the
 // test takes of s with the trial's content, never the demonstration's own take.
 
 class StyleJudge {
  public:
   /// Per test take, the mean statistic of its `frames`-frame clips every frames/2 frames.
   StyleJudge(TestTakes& tt, const kinematics::Skeleton& skel, int frames) : skel_(skel) {
-    std::vector<Eigen::VectorXd> all;
+    std::vector<std::vector<Eigen::VectorXd>> clips;  // per reference take
     for (const auto& t : tt.all) {
       const PoseSequence& p = tt.load(t);
       if (p.rows() < frames) continue;
+      clips.emplace_back();
       Eigen::VectorXd sum;
-      int n = 0;
-      for (Eigen::Index s = 0; s + frames <= p.rows(); s += std::max(1, frames / 2), ++n) {
-        const Eigen::VectorXd v = position_statistics(skel, p.middleRows(s, frames), true);
-        sum = n == 0 ? v : Eigen::VectorXd(sum + v);
+      for (Eigen::Index s = 0; s + frames <= p.rows(); s += std::max(1, frames / 2)) {
+        clips.back().push_back(position_statistics(skel, p.middleRows(s, frames), true));
+        sum = clips.back().size() == 1 ? clips.back().back() : Eigen::VectorXd(sum + clips.back().back());
       }
-      takes_.push_back({t.label("style"), t.label("content"), t.file_name, sum / n});
-      all.push_back(takes_.back().statistic);
+      takes_.push_back({t.label("style"), t.label("content"), t.file_name, sum / static_cast<double>(clips.back().size())});
     }
-    if (all.empty()) throw std::invalid_argument("judge: no test take is long enough");
-    Eigen::VectorXd mean = Eigen::VectorXd::Zero(all.front().size()), sq = mean;
-    for (const auto& v : all) mean += v, sq += v.cwiseAbs2();
-    mean /= all.size();
-    scale_ = (sq / all.size() - mean.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt().cwiseMax(1e-3);
+    if (takes_.empty()) throw std::invalid_argument("judge: no test take is long enough");
+    // Each feature is scaled by how far one clip's value strays from the mean over the takes of
+    // its style and content: the noise a judged clip carries. (Scaling by the spread over all
+    // takes instead weighed features that vary within a style as much as ones that separate
+    // styles: on copied real demonstrations of the training takes, 0.88 against 0.95 of 504.)
+    std::map<std::pair<std::string, std::string>, std::pair<Eigen::VectorXd, int>> group;
+    for (const auto& r : takes_) {
+      auto& [sum, n] = group[{r.style, r.content}];
+      sum = n++ == 0 ? r.statistic : Eigen::VectorXd(sum + r.statistic);
+    }
+    Eigen::VectorXd var = Eigen::VectorXd::Zero(takes_.front().statistic.size());
+    long n = 0;
+    for (std::size_t i = 0; i < takes_.size(); ++i) {
+      const auto& [sum, count] = group.at({takes_[i].style, takes_[i].content});
+      const Eigen::VectorXd mean = sum / count;
+      for (const auto& c : clips[i]) var += (c - mean).cwiseAbs2(), ++n;
+    }
+    scale_ = (var / static_cast<double>(n)).cwiseSqrt().cwiseMax(1e-3);
   }
   Eigen::VectorXd statistic(const PoseSequence& clip) const { return position_statistics(skel_, clip, true); }
   /// Scaled distance of `stat` to the reference of `style` for a trial (content, demo take).
@@ -468,10 +481,13 @@ void print_generation(const std::string& name, const GenerationScore& g, const N
 
 void run_style_eval(const StyleEvalOptions& opt) {
   const auto cls = model::StyleClassifier::load(opt.classifier_dir);
-  const auto model = model::MotionModel::load(opt.model_dir);
+  auto model = model::MotionModel::load(opt.model_dir);
   std::optional<model::MotionModel> lambda0, unseen;
   if (!opt.lambda0_dir.empty()) lambda0.emplace(model::MotionModel::load(opt.lambda0_dir));
   if (!opt.unseen_dir.empty()) unseen.emplace(model::MotionModel::load(opt.unseen_dir));
+  if (opt.plant_feet_mm >= 0)
+    for (model::MotionModel* m : {&model, lambda0 ? &*lambda0 : nullptr, unseen ? &*unseen : nullptr})
+      if (m) m->set_foot_planting(opt.plant_feet_mm);
   const auto& skel = model.info().skeleton;
   if (model::skeleton_signature(cls.skeleton()) != model::skeleton_signature(skel))
     throw InputError(opt.classifier_dir, "the classifier's skeleton is not the model's");
@@ -503,7 +519,8 @@ void run_style_eval(const StyleEvalOptions& opt) {
               {"initial_frames", opt.initial_frames},
               {"generated_frames", opt.frames},
               {"trials_per_pair", opt.trials},
-              {"seed", opt.seed}};
+              {"seed", opt.seed},
+              {"foot_planting_mm", model.info().config.foot_planting_mm}};
 
   // Ceiling: the classifier on real test clips of the generation's length.
   const auto ceiling = model::evaluate_classifier(cls, tt.all, "style", cls.clip_frames() / 2);
@@ -739,6 +756,10 @@ void add_style_eval_commands(CLI::App& app) {
       ->capture_default_str()->check(stylecast::cli::in_range(0.0, 1e3));
   cmd->add_option("--adapt-max-seconds", opt->adapt.max_seconds, "time budget of one adaptation (0: none, every step taken)")
       ->capture_default_str()->check(stylecast::cli::in_range(0.0, 3600.0));
+  cmd->add_option("--plant-feet", opt->plant_feet_mm,
+                  "foot planting of every model's rollouts (model.foot_planting_mm, docs/MODEL.md): a foot near "
+                  "the ground stepping less than MM a frame is held in place; 0: off (default: each model's own)")
+      ->check(stylecast::cli::in_range(0.0, 1e4));
   cmd->add_flag("--ablation", opt->ablation, "on the unseen styles, every adaptation scope (latent, decoder, policy)");
   cmd->add_option("--json", opt->json_path, "also write every number as JSON to FILE");
   cmd->add_option("--plot", opt->plot_path, "error against horizon for the models and zero-velocity, PNG");

@@ -113,7 +113,8 @@ json config_json(const ModelConfig& c) {
           {"canonicalise", c.canonicalise}, {"drop_global", c.drop_global},
           {"local_motion", c.local_motion}, {"history_max", c.history_max},
           {"memory_keys", c.memory_keys}, {"memory_query", c.memory_query},
-          {"memory_source", c.memory_from_demo ? "demo" : "history"}, {"memory_residual", c.memory_residual}};
+          {"memory_source", c.memory_from_demo ? "demo" : "history"}, {"memory_residual", c.memory_residual},
+          {"foot_planting_mm", c.foot_planting_mm}};
 }
 
 ModelConfig json_config(const json& j) {
@@ -141,6 +142,11 @@ ModelConfig json_config(const json& j) {
     c.memory_from_demo = source == "demo";
   }
   c.memory_residual = j.value("memory_residual", false);  // absent before session 15
+  if (j.contains("foot_planting_mm")) {  // absent before session 16
+    c.foot_planting_mm = j.at("foot_planting_mm").get<double>();
+    if (!(c.foot_planting_mm >= 0 && c.foot_planting_mm <= 1e4))
+      throw std::invalid_argument("model: foot_planting_mm must be 0 to 10000 (mm a frame)");
+  }
   return c;
 }
 

@@ -9,10 +9,12 @@
 #include <algorithm>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "eigen_network.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/model/foot_planting.hpp"
 
 namespace stylecast::runtime {
 namespace {
@@ -56,6 +58,7 @@ struct Workspace {
   // memory input of one step (D x B) and its projection.
   std::vector<EigenNetwork::Memory> memories;
   MatF velocities, memory_in, memory_part, generated_velocity;
+  std::optional<model::FootPlanter> planter;  // made at the first rollout: it needs the model
 };
 
 class EigenPredictor final : public Predictor, private EigenNetwork {
@@ -376,6 +379,8 @@ class EigenPredictor final : public Predictor, private EigenNetwork {
         for (int d = 0; d < D_; ++d) ws.rows(f, dims_[d]) = ws.generated(d, static_cast<Eigen::Index>(f) * B + i);
       }
       model::world_rows_in_place(info_, ws.rows, s.frame, references_.empty() ? nullptr : &references_, out[i]);
+      if (!ws.planter) ws.planter.emplace(info_);
+      ws.planter->plant(out[i]);
     }
   }
 

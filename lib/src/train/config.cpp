@@ -85,7 +85,7 @@ TrainerConfig load_config(const std::filesystem::path& path) {
                            "pattern", "test_fraction", "val_takes_fraction", "exclude_styles"});
   r.section(root, "model", {"hidden", "behavior_hidden", "latent", "history", "window", "horizon", "demo_length",
                             "demo_min", "canonicalise", "drop_global", "local_motion", "memory_keys", "memory_query", "memory_source",
-                            "memory_residual"});
+                            "memory_residual", "foot_planting_mm"});
   r.section(root, "train", {"steps", "batch", "lr", "lr_decay", "lr_final", "lr_step_every", "clip", "weight_decay", "augment_time_warp", "augment_amplitude", "augment_posture_rad", "augment_mirror", "lambda_info", "info_loss", "bc_loss", "lambda_style", "history_max",
                             "beta_kl", "validate_every", "validation_samples", "seed", "threads", "max_minutes",
                             "log_every", "checkpoint_every", "checkpoint_dir"});
@@ -137,6 +137,9 @@ TrainerConfig load_config(const std::filesystem::path& path) {
     throw InputError(src, "model.memory_source must be history or demo, got '" + memory_source + "'");
   m.memory_from_demo = memory_source == "demo";
   r.get(root, "model", "memory_residual", m.memory_residual);
+  r.get(root, "model", "foot_planting_mm", m.foot_planting_mm);
+  if (!(m.foot_planting_mm >= 0 && m.foot_planting_mm <= 1e4))
+    throw InputError(src, "model.foot_planting_mm must be 0 to 10000 (mm a frame; 0: no planting)");
   if (m.memory_residual && !m.has_memory())
     throw InputError(src, "model.memory_residual needs a memory (model.memory_keys > 0)");
   if (m.memory_keys < 0) throw InputError(src, "model.memory_keys must be >= 0 (0: no history memory)");

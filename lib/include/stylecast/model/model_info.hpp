@@ -59,6 +59,12 @@ struct ModelConfig {
   /// through the GRU, as History Repeats Itself adds its attended motion to its output.
   bool memory_residual = false;
 
+  /// Foot planting after every rollout (model/foot_planting.hpp): a foot near the ground whose
+  /// predicted step is shorter than this (mm a frame) is held in place by moving the body; 0
+  /// plants nothing. Not learned: models written before session 16 read the default.
+  double foot_planting_mm = kDefaultFootPlantingMm;
+  static constexpr double kDefaultFootPlantingMm = 20.0;
+
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }
   bool has_memory() const { return memory_keys > 0; }

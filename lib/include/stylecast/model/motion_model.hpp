@@ -116,6 +116,8 @@ class MotionModel {
 
   /// A copy with the same parameters (independent of this one).
   MotionModel clone() const;
+  /// Sets ModelConfig::foot_planting_mm (0: off) for this model and the copies made after.
+  void set_foot_planting(double max_step_mm);
 
   /// Incremental API for the node.
   PolicyState new_state() const;

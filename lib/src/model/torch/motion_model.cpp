@@ -14,6 +14,7 @@
 #include "internal/model_impl.hpp"
 #include "model_json.hpp"
 #include "stylecast/common/error.hpp"
+#include "stylecast/model/foot_planting.hpp"
 
 namespace stylecast::model {
 namespace {
@@ -308,6 +309,10 @@ MotionModel::MotionModel(MotionModel&&) noexcept = default;
 MotionModel& MotionModel::operator=(MotionModel&&) noexcept = default;
 
 const ModelInfo& MotionModel::info() const { return impl_->info; }
+void MotionModel::set_foot_planting(double max_step_mm) {
+  if (!(max_step_mm >= 0)) throw std::invalid_argument("set_foot_planting: the step must be >= 0 mm a frame");
+  impl_->info.config.foot_planting_mm = max_step_mm;
+}
 MotionModel::Impl& MotionModel::impl() { return *impl_; }
 const MotionModel::Impl& MotionModel::impl() const { return *impl_; }
 
@@ -359,7 +364,9 @@ PoseSequence MotionModel::rollout_with_demo(const PoseSequence& history_in, cons
     torch::Tensor gen = impl_->rollout_from(x.unsqueeze(0), to_tensor(b).unsqueeze(0), frames, demo_rows).squeeze(0);
     write_displacements(gen, x[T - 1], info.normalisation.dims, out);
   }
-  return impl_->world_rows(out, frame);
+  PoseSequence world = impl_->world_rows(out, frame);
+  FootPlanter(info).plant(world);
+  return world;
 }
 
 PoseSequence MotionModel::predict(const PoseSequence& history, int frames) const {
@@ -430,7 +437,9 @@ PoseSequence MotionModel::rollout(const PolicyState& state, const Eigen::VectorX
   torch::Tensor gen =
       impl_->rollout(d.h, last, impl_->last_velocity(last2), to_tensor(b).unsqueeze(0), frames).squeeze(0);
   write_displacements(gen, last.squeeze(0), info.normalisation.dims, out);
-  return impl_->world_rows(out, frame);
+  PoseSequence world = impl_->world_rows(out, frame);
+  FootPlanter(info).plant(world);
+  return world;
 }
 
 // ---------------------------------------------------------------------------------------
