@@ -187,7 +187,7 @@ TEST(Trainer, AMemoryModelLearnsAndItsDirectoryHoldsTheMemory) {
 
 TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
   for (const char* name : {"h36m.yaml", "h36m-frame-l2.yaml", "bandai-locomotion.yaml", "bandai-locomotion-lambda0.yaml",
-                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "h36m-memory-residual.yaml", "bandai-locomotion-unseen-memory.yaml", "test-tiny.yaml"}) {
+                           "bandai-locomotion-unseen.yaml", "bandai-locomotion-unseen-aug.yaml", "h36m-mirror.yaml", "h36m-mirror-warp.yaml", "h36m-memory.yaml", "h36m-memory-residual.yaml", "h36m-mirror-warp-long.yaml", "bandai-locomotion-unseen-memory.yaml", "test-tiny.yaml"}) {
     const auto c = load_config(fs::path(STYLECAST_SOURCE_DIR) / "configs" / name);
     EXPECT_GT(c.train.steps, 0) << name;
   }
@@ -200,6 +200,13 @@ TEST(TrainerConfig, ShippedConfigsParseAndUnknownKeysAreErrors) {
     EXPECT_EQ(e.source(), (dir / "bad.yaml").string());
     EXPECT_EQ(e.line(), 5u);
     EXPECT_NE(e.message().find("train.stepz"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "planting.yaml") << "data:\n  kind: h36m\n  dir: x\nmodel:\n  foot_planting_mm: -1\n";
+  try {
+    load_config(dir / "planting.yaml");
+    FAIL() << "expected InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("model.foot_planting_mm"), std::string::npos) << e.what();
   }
 }
 

@@ -63,7 +63,7 @@ struct ModelConfig {
   /// predicted step is shorter than this (mm a frame) is held in place by moving the body; 0
   /// plants nothing. Not learned: models written before session 16 read the default.
   double foot_planting_mm = kDefaultFootPlantingMm;
-  static constexpr double kDefaultFootPlantingMm = 20.0;
+  static constexpr double kDefaultFootPlantingMm = 10.0;
 
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }
