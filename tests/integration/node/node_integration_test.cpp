@@ -382,7 +382,9 @@ TEST(NodeIntegration, AnUnseenStyleDemoIsAdaptedToOffTheReceiveLoop) {
     for (const auto& w : run.windows["walker"]) n += w.style().adapted();
     return n;
   };
-  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 40 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 60s))
+  // Bounded at 100 s: adapting takes 0.7 s alone, 15 s under ASan beside other tests, and more
+  // than 55 s in a full ctest -j2 beside a training (session 16).
+  ASSERT_TRUE(run.receive_until([&] { return adapted_windows() >= 40 && run.statuses > 0 && run.status->adaptations_done() > 0; }, 100s))
       << run.node_log();
   // Until the adapted style is ready the subject keeps its history style: no window in between
   // under the demonstration's b alone.
