@@ -24,7 +24,9 @@
 namespace stylecast::model {
 
 /// Plants the feet of rollouts of one model. Keeps its buffers: after the first rollout of a
-/// length, planting another of that length allocates nothing (the node's steady state).
+/// length, planting another of that length allocates nothing (the node's steady state), which
+/// is why it runs its own forward kinematics over the legs' chains rather than
+/// kinematics::forward_kinematics (a matrix and two vectors per call).
 class FootPlanter {
  public:
   explicit FootPlanter(const ModelInfo& info);
