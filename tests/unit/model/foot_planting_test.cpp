@@ -1,7 +1,8 @@
 // Foot planting (model/foot_planting.hpp) on a real walk: a slide added to the walk's root is
-// taken out again where the feet are down, and nothing but the horizontal translation moves.
+// taken out again where the feet are down, and nothing but the legs' rotations changes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "stylecast/data/takes.hpp"
@@ -54,7 +55,14 @@ double slow_low_travel(const ModelInfo& info, const PoseSequence& poses, double 
   return travel;
 }
 
-TEST(FootPlanter, TakesASlideOutOfARealWalkAndMovesNothingButTheRoot) {
+/// The world positions of one joint over a clip.
+Eigen::MatrixXd joint_path(const ModelInfo& info, const PoseSequence& poses, int joint) {
+  Eigen::MatrixXd path(poses.rows(), 3);
+  for (Eigen::Index f = 0; f < poses.rows(); ++f) path.row(f) = kinematics::forward_kinematics(info.skeleton, poses.row(f).transpose()).row(joint);
+  return path;
+}
+
+TEST(FootPlanter, HoldsTheStanceFootOfARealWalkByTurningOnlyTheLegs) {
   if (!fs::exists(fs::path(STYLECAST_DATA_DIR) / "bandai2")) GTEST_SKIP() << "Bandai-Namco data not found";
   const Walk w = real_walk();
   ASSERT_EQ(w.poses.rows(), 60);
@@ -63,29 +71,60 @@ TEST(FootPlanter, TakesASlideOutOfARealWalkAndMovesNothingButTheRoot) {
   const int up = s.up_axis, fwd = (up + 1) % 3, t = kinematics::translation_index();
   const double mm = kinematics::millimetres_per_unit(s.length_unit);
 
-  // The walk with its root sliding 4 mm a frame further along one horizontal axis.
+  // The walk with its root sliding 4 mm a frame further along one horizontal axis: the
+  // stance foot slides with it.
   PoseSequence sliding = w.poses;
   for (Eigen::Index f = 0; f < sliding.rows(); ++f) sliding(f, t + fwd) += 4.0 / mm * static_cast<double>(f);
-  PoseSequence planted = sliding, planted_real = w.poses;
+  PoseSequence planted = sliding;
   FootPlanter planter(w.info);
   ASSERT_TRUE(planter.active());
   planter.plant(planted);
-  planter.plant(planted_real);
 
-  // Nothing but the horizontal translation changes, and the first frame not at all.
+  // The body's path and every joint above the legs are as predicted; the first frame is not
+  // touched at all; only hips, knees and ankles turn.
+  const std::vector<int> feet = foot_joints(s);
+  auto is_foot = [&](int j) { return std::find(feet.begin(), feet.end(), j) != feet.end(); };
+  std::vector<bool> leg(s.joint_count(), false);
+  for (int f : feet)
+    if (!is_foot(s.parents[f])) leg[f] = leg[s.parents[f]] = leg[s.parents[s.parents[f]]] = true;  // ankle, knee, hip
   EXPECT_EQ(planted.row(0), sliding.row(0));
-  EXPECT_EQ(planted.col(t + up), sliding.col(t + up));
-  EXPECT_EQ(planted.rightCols(planted.cols() - 3), sliding.rightCols(sliding.cols() - 3));
+  EXPECT_EQ(planted.leftCols(3), sliding.leftCols(3));
+  int turned = 0;
+  for (int j = 0; j < s.joint_count(); ++j) {
+    const auto r = kinematics::rotation_index(j);
+    const bool same = planted.middleCols(r, 3) == sliding.middleCols(r, 3);
+    if (!leg[j]) {
+      EXPECT_TRUE(same) << s.joint_names[j] << " is not a leg joint";
+    }
+    turned += !same;
+  }
+  EXPECT_EQ(turned, 6) << "two hips, two knees and two ankles turn";
 
-  // The slide is gone: the planted walk's root ends where the planted real walk's does, not
-  // 4 x 59 mm ahead of it, and the feet barely travel while they are down.
-  const double slide_mm = 4.0 * 59;
-  const double apart_mm = (planted.row(59).segment<3>(t) - planted_real.row(59).segment<3>(t)).norm() * mm;
-  EXPECT_LT(apart_mm, 0.2 * slide_mm) << "mm (frames where no foot is down and slow keep the slide)";
+  // The feet barely travel while they are down; the toes keep their place under the ankle
+  // (the foot keeps its world orientation); bones keep their lengths (FK of new angles).
   const double before = slow_low_travel(w.info, sliding, 20), after = slow_low_travel(w.info, planted, 20);
   EXPECT_GT(before, 300.0) << "mm: the sliding walk's feet slide while down";
   EXPECT_LT(after, 0.5 * before);
+  for (int toe : feet) {
+    const int ankle = s.parents[toe];
+    if (!is_foot(ankle)) continue;  // an ankle, not a toe
+    const Eigen::MatrixXd a0 = joint_path(w.info, sliding, ankle), a1 = joint_path(w.info, planted, ankle);
+    const Eigen::MatrixXd t0 = joint_path(w.info, sliding, toe), t1 = joint_path(w.info, planted, toe);
+    EXPECT_LT(((t1 - a1) - (t0 - a0)).cwiseAbs().maxCoeff() * mm, 1e-6) << s.joint_names[toe];
+    // The correction is horizontal where the leg reaches its target: the ankle's height moves
+    // by far less than its horizontal shift.
+    const Eigen::VectorXd shift = (a1 - a0).col(fwd);
+    EXPECT_LT((a1 - a0).col(up).cwiseAbs().maxCoeff(), 0.5 * shift.cwiseAbs().maxCoeff() + 1.0 / mm) << s.joint_names[ankle];
+  }
+}
 
+TEST(FootPlanter, IsOffAtZeroAndForModelsThatHoldTheTranslation) {
+  if (!fs::exists(fs::path(STYLECAST_DATA_DIR) / "bandai2")) GTEST_SKIP() << "Bandai-Namco data not found";
+  const Walk w = real_walk();
+  const int fwd = (w.info.skeleton.up_axis + 1) % 3, t = kinematics::translation_index();
+  PoseSequence sliding = w.poses;
+  for (Eigen::Index f = 0; f < sliding.rows(); ++f) sliding(f, t + fwd) += 0.4 * static_cast<double>(f);
+  ASSERT_TRUE(FootPlanter(w.info).active());
   // Off (foot_planting_mm 0), and for a model that holds the translation: nothing changes.
   ModelInfo off = w.info;
   off.config.foot_planting_mm = 0;

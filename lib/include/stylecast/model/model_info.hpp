@@ -60,10 +60,11 @@ struct ModelConfig {
   bool memory_residual = false;
 
   /// Foot planting after every rollout (model/foot_planting.hpp): a foot near the ground whose
-  /// predicted step is shorter than this (mm a frame) is held in place by moving the body; 0
-  /// plants nothing. Not learned: models written before session 16 read the default.
+  /// predicted step is shorter than this (mm a frame) is held in place by turning its leg; 0
+  /// plants nothing. Not learned: models written before session 16 read the default. 30 mm:
+  /// chosen on the validation model (docs/MODEL.md, "Planted feet").
   double foot_planting_mm = kDefaultFootPlantingMm;
-  static constexpr double kDefaultFootPlantingMm = 10.0;
+  static constexpr double kDefaultFootPlantingMm = 30.0;
 
   /// Whether the node's policy encoder runs on frame by frame (see history_max).
   bool encoder_runs_on() const { return history_max > history; }
