@@ -173,8 +173,8 @@ json confusion_json(const model::ConfusionMatrix& cm) {
   return {{"labels", cm.labels}, {"rows_true_cols_predicted", rows}, {"accuracy", cm.accuracy()}, {"mean_recall", cm.mean_recall()}};
 }
 
-void print_confusion(const std::string& title, const model::ConfusionMatrix& cm) {
-  std::printf("%s (rows: true/demonstrated style, columns: classifier)\n%12s", title.c_str(), "");
+void print_confusion(const std::string& title, const model::ConfusionMatrix& cm, const char* columns = "classifier") {
+  std::printf("%s (rows: true/demonstrated style, columns: %s)\n%12s", title.c_str(), columns, "");
   for (const auto& l : cm.labels) std::printf(" %9.9s", l.c_str());
   std::printf("   recall\n");
   for (Eigen::Index r = 0; r < cm.counts.rows(); ++r) {
@@ -298,6 +298,7 @@ std::vector<Trial> make_trials(TestTakes& tt, const std::vector<std::string>& de
 
 struct GenerationScore {
   model::ConfusionMatrix cm;
+  model::ConfusionMatrix judge_cm;  // the same trials as the position-statistic judge names them
   Naturalness natural;
   int nearer_demo = 0, trials = 0;  // style statistic nearer the demo's than the initial clip's
   int judge_correct = 0;            // the position-statistic judge names the demonstrated style
@@ -432,17 +433,22 @@ GenerationScore score_generation(const std::vector<Trial>& trials, const model::
   g.cm.labels = cls.labels();
   const int n = static_cast<int>(g.cm.labels.size());
   g.cm.counts = Eigen::MatrixXi::Zero(n, n);
+  g.judge_cm = g.cm;
   for (std::size_t i = 0; i < trials.size(); ++i) {
     const Trial& t = trials[i];
     const PoseSequence gen = generate(t, g);
     const auto it = std::find(g.cm.labels.begin(), g.cm.labels.end(), t.b);
     if (it == g.cm.labels.end()) throw InputError(t.b, "style not known to the classifier");
-    ++g.cm.counts(it - g.cm.labels.begin(), cls.classify(gen));
+    const auto row = it - g.cm.labels.begin();
+    ++g.cm.counts(row, cls.classify(gen));
     g.natural.add(meter.measure(gen));
     const Eigen::VectorXd s = style_statistics(skel, gen);
     g.nearer_demo += (s - style_statistics(skel, t.demo)).norm() < (s - style_statistics(skel, t.initial)).norm();
     const Eigen::VectorXd js = judge.statistic(gen);
-    g.judge_correct += judge.nearest(js, styles, t) == t.b;
+    const std::string named = judge.nearest(js, styles, t);
+    g.judge_correct += named == t.b;
+    if (const auto col = std::find(g.cm.labels.begin(), g.cm.labels.end(), named); col != g.cm.labels.end())
+      ++g.judge_cm.counts(row, col - g.cm.labels.begin());
     if (baseline && i < baseline->judge_statistics.size()) {
       g.nearer_than_baseline += judge.distance(js, t.b, t) < judge.distance(baseline->judge_statistics[i], t.b, t);
       ++g.baseline_trials;
@@ -461,6 +467,7 @@ json generation_json(const GenerationScore& g, const Naturalness& real) {
          {"confusion", confusion_json(g.cm)},
          {"statistic_nearer_demo_than_initial", fraction(g.nearer_demo, g.trials)},
          {"judge_accuracy", fraction(g.judge_correct, g.trials)},
+         {"judge_confusion", confusion_json(g.judge_cm)},
          {"naturalness", naturalness_json(g.natural, real)}};
   if (g.baseline_trials) j["judge_nearer_than_without_demo"] = fraction(g.nearer_than_baseline, g.baseline_trials);
   if (g.adapted) j["adapt_seconds_mean"] = g.adapt_seconds / g.adapted;
@@ -627,7 +634,12 @@ void run_style_eval(const StyleEvalOptions& opt) {
     run("lambda0", fs::path(opt.lambda0_dir).filename().string() + " + demonstration", trials, &no_imitation, with_demo(*lambda0));
   std::printf("chance %.3f\n\n", 1.0 / styles.size());
   print_confusion("styled generation by " + model_name, imitation.cm);
-  if (adapted_seen) print_confusion("styled generation by " + model_name + adapt_label(opt.adapt), adapted_seen->cm);
+  if (adapted_seen) {
+    print_confusion("styled generation by " + model_name + adapt_label(opt.adapt), adapted_seen->cm);
+    // Where the judge and the classifier disagree on seen styles: which styles the judge takes
+    // for which (the judge trails the classifier there, issue 14).
+    print_confusion("the position-statistic judge on " + model_name + adapt_label(opt.adapt), adapted_seen->judge_cm, "judge");
+  }
   report["generation"] = gen;
   report["adaptation"] = {{"steps", opt.adapt.steps},         {"latent_steps", opt.adapt.latent_steps},
                           {"lr_latent", opt.adapt.lr_latent}, {"lr_weights", opt.adapt.lr_weights},

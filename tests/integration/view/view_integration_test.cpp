@@ -153,12 +153,14 @@ TEST(ViewIntegration, TheSceneDecodesInFoxglovesClientAndThePageDrawsItInHeadles
   EXPECT_EQ(scene_channel["encoding"], "protobuf");
   const Json& update = got["topics"]["/stylecast/scene"]["first"]["message"];
   ASSERT_TRUE(update.contains("entities")) << update.dump();
+  // The first update is the observed pose's or a window's, whichever the view sent first (under
+  // AddressSanitizer a window was): both draw the skeleton's bones as line segments.
   bool bones = false;
   for (const Json& e : update["entities"]) {
     EXPECT_EQ(e["frame_id"], "stylecast");
-    if (e["id"] == "walker/observed") {
+    if (e["id"] == "walker/observed" || e["id"] == "walker/predicted") {
       const Json& points = e["lines"][0]["points"];
-      bones = points.size() >= 2 * 10 && points.size() % 2 == 0;
+      bones = bones || (points.size() >= 2 * 10 && points.size() % 2 == 0);
       // Metres, Z up: a standing person's joints are between the floor and 2.5 m.
       for (const Json& p : points) {
         EXPECT_GT(p.value("z", 0.0), -0.1) << p.dump();
