@@ -301,7 +301,6 @@ struct GenerationScore {
   model::ConfusionMatrix judge_cm;  // the same trials as the position-statistic judge names them
   Naturalness natural;
   int nearer_demo = 0, trials = 0;  // style statistic nearer the demo's than the initial clip's
-  int judge_correct = 0;            // the position-statistic judge names the demonstrated style
   int nearer_than_baseline = 0, baseline_trials = 0;  // nearer style B than generation without a demo
   std::vector<Eigen::VectorXd> judge_statistics;      // per trial, for the next method's comparison
   double adapt_seconds = 0;  // total adaptation wall time over the trials
@@ -446,7 +445,6 @@ GenerationScore score_generation(const std::vector<Trial>& trials, const model::
     g.nearer_demo += (s - style_statistics(skel, t.demo)).norm() < (s - style_statistics(skel, t.initial)).norm();
     const Eigen::VectorXd js = judge.statistic(gen);
     const std::string named = judge.nearest(js, styles, t);
-    g.judge_correct += named == t.b;
     if (const auto col = std::find(g.cm.labels.begin(), g.cm.labels.end(), named); col != g.cm.labels.end())
       ++g.judge_cm.counts(row, col - g.cm.labels.begin());
     if (baseline && i < baseline->judge_statistics.size()) {
@@ -466,7 +464,7 @@ json generation_json(const GenerationScore& g, const Naturalness& real) {
          {"trials", g.trials},
          {"confusion", confusion_json(g.cm)},
          {"statistic_nearer_demo_than_initial", fraction(g.nearer_demo, g.trials)},
-         {"judge_accuracy", fraction(g.judge_correct, g.trials)},
+         {"judge_accuracy", g.judge_cm.accuracy()},
          {"judge_confusion", confusion_json(g.judge_cm)},
          {"naturalness", naturalness_json(g.natural, real)}};
   if (g.baseline_trials) j["judge_nearer_than_without_demo"] = fraction(g.nearer_than_baseline, g.baseline_trials);
@@ -479,7 +477,7 @@ void print_generation(const std::string& name, const GenerationScore& g, const N
   if (g.baseline_trials) std::snprintf(nearer, sizeof nearer, "%.3f", fraction(g.nearer_than_baseline, g.baseline_trials));
   std::printf("%-48s classifier %.3f  judge %.3f  nearer than no demo %s  (%3d trials); foot skate %.2f mm/frame, "
               "joint speed x%.2f, accel x%.2f of real",
-              name.c_str(), g.cm.accuracy(), fraction(g.judge_correct, g.trials), nearer, g.trials, g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
+              name.c_str(), g.cm.accuracy(), g.judge_cm.accuracy(), nearer, g.trials, g.natural.skate_mm, real.speed_mm > 0 ? g.natural.speed_mm / real.speed_mm : 0.0,
               real.accel_mm > 0 ? g.natural.accel_mm / real.accel_mm : 0.0);
   if (g.adapted) std::printf("; adapting %.2f s a demo", g.adapt_seconds / g.adapted);
   std::printf("\n");

@@ -82,15 +82,16 @@ void FootPlanter::reach(const Leg& leg, const Eigen::Vector3d& target, Eigen::Re
   const Eigen::Vector3d thigh = K - H, shin = A - K;
   const double l1 = thigh.norm(), l2 = shin.norm();
   Eigen::Vector3d axis = thigh.cross(shin);
+  const double bend_sine = axis.norm();  // |thigh| |shin| sin(the knee's bend)
   // A straight (or zero-length) leg has no bend axis to turn about: it keeps the predicted pose.
-  if (l1 <= 0 || l2 <= 0 || axis.norm() < 1e-6 * l1 * l2) return;
-  axis.normalize();
+  if (l1 <= 0 || l2 <= 0 || bend_sine < 1e-6 * l1 * l2) return;
+  axis /= bend_sine;
   // The knee angle that puts the ankle at the target's distance from the hip (law of
   // cosines; out of reach, as near as the leg gets), by turning the shin about the bend axis...
   const double d = std::clamp((target - H).norm(), std::abs(l1 - l2) * 1.0001 + 1e-9, (l1 + l2) * 0.9999);
   // atan2, not acos of a cosine: a nearly straight knee (cosine near -1) would magnify the
   // rounding of its input (the two paths' float differences) a hundredfold.
-  const double inner = std::atan2(thigh.cross(shin).norm(), -thigh.dot(shin));
+  const double inner = std::atan2(bend_sine, -thigh.dot(shin));
   const double c = l1 * l1 + l2 * l2 - d * d, s2 = 4 * l1 * l1 * l2 * l2 - c * c;
   const double wanted = std::atan2(std::sqrt(std::max(0.0, s2)), c);
   const Eigen::Matrix3d bend = Eigen::AngleAxisd(inner - wanted, axis).toRotationMatrix();

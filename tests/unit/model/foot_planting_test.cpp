@@ -101,7 +101,7 @@ TEST(FootPlanter, HoldsTheStanceFootOfARealWalkByTurningOnlyTheLegs) {
   EXPECT_EQ(turned, 6) << "two hips, two knees and two ankles turn";
 
   // The feet barely travel while they are down; the toes keep their place under the ankle
-  // (the foot keeps its world orientation); bones keep their lengths (FK of new angles).
+  // (the foot keeps its world orientation).
   const double before = slow_low_travel(w.info, sliding, 20), after = slow_low_travel(w.info, planted, 20);
   EXPECT_GT(before, 300.0) << "mm: the sliding walk's feet slide while down";
   EXPECT_LT(after, 0.5 * before);
